@@ -1,0 +1,11 @@
+"""Shared type aliases: scalars and numpy arrays broadcast alike everywhere."""
+
+from __future__ import annotations
+
+from typing import TypeAlias
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray: TypeAlias = NDArray[np.float64]
+Real: TypeAlias = float | FloatArray
