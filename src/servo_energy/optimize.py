@@ -1,0 +1,445 @@
+"""Minimum-energy timing of a move: Test T, Test t1, both, asymmetric, constrained.
+
+The objective is the round-trip energy (forward + return move, J) from the
+closed form; no numerical integration is done here.  For a law whose shape
+scales with T (three-phase laws at fixed ``rho = t1/T``, polynomials)::
+
+    E(T) = c4 T + c3 L + c2 L^2 Iv / T + c1 L^2 Ia / T^3
+    dE/dT = 0  <=>  c4 T^4 - c2 L^2 Iv T^2 - 3 c1 L^2 Ia = 0     (a quadratic in T^2)
+
+For the optimal law ``dE/dT = c4 - 4 c1 L^2 Psi(wT/2)^2 / T^4``; for the ramp
+fraction ``dE/drho = L^2 (c2 dIv/drho / T + c1 dIa/drho / T^3)``.  These are
+solved by vectorised bisection, so a sweep over 10^5 plants is one call.
+
+Constraints (the motor's ``max_speed``, ``max_torque``): the energy is
+unimodal along each search direction, so the best feasible move is the
+unconstrained optimum moved to the nearest feasible boundary.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Literal, TypeVar
+
+import numpy as np
+from scipy import optimize as scipy_optimize
+
+from ._types import FloatArray, Real
+from .coefficients import EnergyCoefficients, move_coefficients, round_trip
+from .energy import motor_peaks, move_energy
+from .errors import InputError, ProfileError
+from .laws import MotionLaw, Move, OptimalLaw, ThreePhaseLaw
+from .laws.optimal import cost_shape_slope
+from .plant import AxisModel
+from .roots import bisect
+
+__all__ = ["MODES", "Mode", "Optimum", "optimize"]
+
+Mode = Literal["T", "t1", "both", "asymmetric"]
+MODES: tuple[Mode, ...] = ("T", "t1", "both", "asymmetric")
+
+_RHO_MIN = 1e-9  # smallest ramp fraction t1/T searched
+_RHO_GRID = 400  # ramp fractions scanned to locate a constraint boundary
+
+
+@dataclass(frozen=True)
+class Optimum:
+    """The minimum-energy (best feasible) move and what it costs.
+
+    Attributes
+    ----------
+    mode : str                       "T", "t1", "both" or "asymmetric"
+    move : Move                      the chosen move (T, t1, t3 in s)
+    energy_round_trip : Real         J, forward + return move
+    energy_one_way : Real            J, forward move
+    unconstrained : Move             the optimum without speed/torque limits
+    feasible : FloatArray            True where the chosen move respects the limits
+    constraint_active : FloatArray   True where the limits moved the optimum
+    """
+
+    mode: str
+    move: Move
+    energy_round_trip: Real
+    energy_one_way: Real
+    unconstrained: Move
+    feasible: FloatArray
+    constraint_active: FloatArray
+
+
+def optimize(
+    axis: AxisModel,
+    law: MotionLaw,
+    distance: Real,
+    mode: Mode,
+    *,
+    t1_ratio: Real | None = None,
+    duration: Real | None = None,
+    constrained: bool = True,
+) -> Optimum:
+    """Minimum round-trip energy timing of ``law`` over ``distance`` on ``axis``.
+
+    Parameters
+    ----------
+    axis : AxisModel     the plant (fields may be arrays: a sweep)
+    law : MotionLaw      the motion law
+    distance : Real      L, m or rad
+    mode : Mode          "T": T free, t1 = t3 = t1_ratio T;  "t1": t1 = t3 free at fixed
+                         ``duration``;  "both": T and t1 = t3 free;  "asymmetric": T, t1, t3 free
+    t1_ratio : Real      t1/T for mode "T" (ramp laws only), in (0, 1/2]
+    duration : Real      T, s, for mode "t1"
+    constrained : bool   honour the motor's max_speed / max_torque when given
+
+    Raises
+    ------
+    InputError, ProfileError
+        A mode the law cannot vary, or a missing or out-of-range argument.
+    """
+    coefficients = round_trip(axis)
+    unconstrained = _unconstrained(coefficients, axis, law, distance, mode, t1_ratio, duration)
+    move = unconstrained
+    if constrained and axis.has_limits:
+        move = _constrained(axis, coefficients, law, distance, mode, unconstrained)
+    feasible = motor_peaks(axis, move).feasible(axis)
+    changed = np.asarray(move.duration) != np.asarray(unconstrained.duration)
+    if move.t1 is not None and unconstrained.t1 is not None:
+        changed = changed | (np.asarray(move.t1) != np.asarray(unconstrained.t1))
+    return Optimum(
+        mode=mode,
+        move=move,
+        energy_round_trip=move_energy(coefficients, move),
+        energy_one_way=move_energy(move_coefficients(axis, 1), move),
+        unconstrained=unconstrained,
+        feasible=feasible,
+        constraint_active=changed,
+    )
+
+
+def _unconstrained(
+    coefficients: EnergyCoefficients,
+    axis: AxisModel,
+    law: MotionLaw,
+    distance: Real,
+    mode: Mode,
+    t1_ratio: Real | None,
+    duration: Real | None,
+) -> Move:
+    if mode not in MODES:
+        raise InputError("vary", mode, "must be T, t1, both or asymmetric")
+    if mode == "T":
+        if law.has_ramp_times:
+            if t1_ratio is None:
+                raise InputError("t1_ratio", None, f"required to vary T with profile '{law.name}'")
+            _check_ratio(t1_ratio)
+        elif t1_ratio is not None:
+            raise ProfileError("t1_ratio", t1_ratio, f"profile '{law.name}' has no ramp time")
+        return _plan(law, distance, optimal_duration(coefficients, law, distance, t1_ratio), t1_ratio)
+    if not isinstance(law, ThreePhaseLaw):
+        raise ProfileError("vary", mode, f"profile '{law.name}' has no ramp time; vary T")
+    if mode == "t1":
+        if duration is None:
+            raise InputError("T", None, "required to vary t1")
+        law.plan(distance, duration, 0.5 * np.asarray(duration))  # validates L and T
+        rho = optimal_ramp_fraction(coefficients, law, distance, duration)
+        return _plan(law, distance, duration, rho)
+    if mode == "both":
+        rho = _joint_ramp_fraction(coefficients, law, distance)
+        return _plan(law, distance, optimal_duration(coefficients, law, distance, rho), rho)
+    return _asymmetric(coefficients, axis, law, distance, limits=False)
+
+
+def _check_ratio(t1_ratio: Real) -> None:
+    ratio = np.asarray(t1_ratio, dtype=float)
+    bad = ~((ratio > 0.0) & (ratio <= 0.5))
+    if np.any(bad):
+        raise InputError(
+            "t1_ratio",
+            float(np.broadcast_to(ratio, bad.shape)[bad].flat[0]),
+            "must be in (0, 0.5] (t1 = t3 = ratio T, t1 + t3 <= T)",
+        )
+
+
+def _plan(law: MotionLaw, distance: Real, duration: Real, rho: Real | None) -> Move:
+    if rho is None or not law.has_ramp_times:
+        return law.plan(distance, duration)
+    ramp = np.asarray(rho) * np.asarray(duration)
+    return law.plan(distance, duration, ramp, ramp)
+
+
+def optimal_duration(
+    coefficients: EnergyCoefficients, law: MotionLaw, distance: Real, rho: Real | None
+) -> FloatArray:
+    """Energy-minimising T (s) at fixed shape (``rho = t1/T`` for ramp laws).
+
+    Scalable laws: ``T^2 = (c2 L^2 Iv + sqrt((c2 L^2 Iv)^2 + 12 c4 c1 L^2 Ia)) / (2 c4)``.
+    Optimal law: root of ``sqrt(c4) T^2 = 2 L sqrt(c1) Psi(w T / 2)``.
+    ``inf`` where ``c4 = 0`` (no constant force: slower is always cheaper).
+    """
+    c1, c2, c4 = (np.asarray(c, dtype=float) for c in (coefficients.c1, coefficients.c2, coefficients.c4))
+    length = np.asarray(distance, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if isinstance(law, OptimalLaw):
+            w = np.asarray(law.weight_ratio, dtype=float)
+            cubic = (36.0 * c1 * length**2 / c4) ** 0.25
+            viscous = length * np.sqrt(c2 / c4)
+
+            def excess(duration: FloatArray) -> FloatArray:
+                slope = cost_shape_slope(w * duration / 2.0)
+                return 2.0 * length * np.sqrt(c1) * slope - np.sqrt(c4) * duration**2
+
+            result = bisect(excess, 0.5 * cubic, 4.0 * (cubic + viscous), geometric=True)
+        else:
+            iv, ia = law.shape_integrals(rho, rho)  # type: ignore[attr-defined]
+            viscous = c2 * length**2 * iv
+            result = np.sqrt((viscous + np.sqrt(viscous**2 + 12.0 * c4 * c1 * length**2 * ia)) / (2.0 * c4))
+    return np.where(c4 > 0.0, result, np.inf)
+
+
+def ramp_slope(coefficients: EnergyCoefficients, law: ThreePhaseLaw, duration: Real, rho: Real) -> FloatArray:
+    """``-(T^3 / L^2) dE/drho = -(c2 T^2 dIv/drho + c1 dIa/drho)``: positive below the optimum."""
+    d_iv, d_ia = law.symmetric_shape_slopes(rho)
+    return -np.asarray(coefficients.c2 * duration**2 * d_iv + coefficients.c1 * d_ia, dtype=float)
+
+
+def optimal_ramp_fraction(
+    coefficients: EnergyCoefficients, law: ThreePhaseLaw, distance: Real, duration: Real
+) -> FloatArray:
+    """Energy-minimising ``rho = t1/T = t3/T`` at fixed T.
+
+    For trapezoidal: root of ``2 c2 t^3 - T c2 t^2 - 9 c1 t + 3 T c1 = 0`` (Eq. 9), t = rho T.
+    """
+    shape = np.broadcast(np.asarray(coefficients.c1), np.asarray(duration), np.asarray(distance)).shape
+    return bisect(
+        lambda rho: ramp_slope(coefficients, law, duration, rho),
+        np.full(shape, _RHO_MIN),
+        np.full(shape, 0.5),
+    )
+
+
+def _joint_ramp_fraction(coefficients: EnergyCoefficients, law: ThreePhaseLaw, distance: Real) -> FloatArray:
+    """``rho`` where ``dE/drho = 0`` with T at its optimum for that rho (envelope theorem)."""
+    shape = np.broadcast(np.asarray(coefficients.c1), np.asarray(distance)).shape
+
+    def slope(rho: FloatArray) -> FloatArray:
+        return ramp_slope(coefficients, law, optimal_duration(coefficients, law, distance, rho), rho)
+
+    return bisect(slope, np.full(shape, _RHO_MIN), np.full(shape, 0.5))
+
+
+def _asymmetric(
+    coefficients: EnergyCoefficients,
+    axis: AxisModel,
+    law: ThreePhaseLaw,
+    distance: Real,
+    *,
+    limits: bool,
+) -> Move:
+    """T, t1, t3 all free: SLSQP on the closed-form energy (one plant at a time).
+
+    Unconstrained, the optimum is symmetric (int v^2 depends on t1 + t3 only and
+    1/t1 + 1/t3 is least at t1 = t3); limits, with gravity, can make it asymmetric.
+    """
+    if np.ndim(coefficients.c1) or np.ndim(distance):
+        return _per_element(
+            coefficients,
+            axis,
+            distance,
+            lambda i, c, a, d: _asymmetric(c, a, law, d, limits=limits),
+        )
+    start = _plan(law, distance, *_joint_start(coefficients, law, distance))
+    if limits:
+        start = _constrained(axis, coefficients, law, distance, "both", start)
+    t0 = float(start.duration)
+    rho0 = float(np.asarray(start.t1)) / t0
+
+    def energy(z: FloatArray) -> float:
+        duration, r1, r3 = t0 * np.exp(z[0]), z[1], z[2]
+        return float(move_energy(coefficients, law.plan(distance, duration, r1 * duration, r3 * duration)))
+
+    constraints: list[dict[str, object]] = [{"type": "ineq", "fun": lambda z: 1.0 - z[1] - z[2]}]
+    if limits:
+        constraints.append(
+            {
+                "type": "ineq",
+                "fun": lambda z: -_margin(axis, law, distance, t0 * np.exp(z[0]), z[1], z[2]),
+            }
+        )
+    result = scipy_optimize.minimize(
+        energy,
+        np.array([0.0, rho0, rho0]),
+        method="SLSQP",
+        bounds=[(-5.0, 5.0), (1e-6, 1.0), (1e-6, 1.0)],
+        constraints=constraints,
+        options={"ftol": 1e-14, "maxiter": 500},
+    )
+    duration = t0 * float(np.exp(result.x[0]))
+    return law.plan(distance, duration, result.x[1] * duration, result.x[2] * duration)
+
+
+def _joint_start(
+    coefficients: EnergyCoefficients, law: ThreePhaseLaw, distance: Real
+) -> tuple[FloatArray, FloatArray]:
+    rho = _joint_ramp_fraction(coefficients, law, distance)
+    return optimal_duration(coefficients, law, distance, rho), rho
+
+
+def _margin(
+    axis: AxisModel,
+    law: MotionLaw,
+    distance: Real,
+    duration: Real,
+    r1: Real | None,
+    r3: Real | None,
+) -> FloatArray:
+    """``max(speed / max_speed, torque / max_torque) - 1``: > 0 where infeasible."""
+    if law.has_ramp_times:
+        move = law.plan(distance, duration, np.asarray(r1) * duration, np.asarray(r3) * duration)
+    else:
+        move = law.plan(distance, duration)
+    peaks = motor_peaks(axis, move)
+    margin = np.full(np.shape(peaks.torque), -np.inf)
+    if axis.max_speed is not None:
+        margin = np.maximum(margin, peaks.speed / np.asarray(axis.max_speed) - 1.0)
+    if axis.max_torque is not None:
+        margin = np.maximum(margin, peaks.torque / np.asarray(axis.max_torque) - 1.0)
+    return margin
+
+
+def _constrained(
+    axis: AxisModel,
+    coefficients: EnergyCoefficients,
+    law: MotionLaw,
+    distance: Real,
+    mode: Mode,
+    best: Move,
+) -> Move:
+    """The best feasible move near the unconstrained optimum ``best``."""
+    rho = None if best.t1 is None else np.asarray(best.t1) / np.asarray(best.duration)
+    if mode == "T":
+        duration = _feasible_duration(axis, law, distance, best.duration, rho)
+        return _plan(law, distance, duration, rho)
+    assert isinstance(law, ThreePhaseLaw)
+    if mode == "asymmetric":
+        return _asymmetric(coefficients, axis, law, distance, limits=True)
+    return _per_element(
+        coefficients,
+        axis,
+        distance,
+        lambda i, c, a, d: _feasible_ramp_move(a, c, law, d, mode, _take_move(best, i)),
+    )
+
+
+def _feasible_duration(
+    axis: AxisModel, law: MotionLaw, distance: Real, duration: Real, rho: Real | None
+) -> FloatArray:
+    """Smallest feasible T >= ``duration``: peaks fall as T grows, so bisect the margin."""
+
+    def margin(t: FloatArray) -> FloatArray:
+        return _margin(axis, law, distance, t, rho, rho)
+
+    lo = np.asarray(duration, dtype=float)
+    hi = lo.copy()
+    for _ in range(60):  # grow the bracket until every element is feasible (or hopeless)
+        grow = margin(hi) > 0.0
+        if not np.any(grow):
+            break
+        hi = np.where(grow, 2.0 * hi, hi)
+    needs = margin(lo) > 0.0
+    reachable = margin(hi) <= 0.0
+    found = bisect(margin, lo, hi, geometric=True, iterations=60)
+    # the bisection ends on the feasible side of the boundary
+    return np.where(needs & reachable, np.maximum(found, lo), lo)
+
+
+def _feasible_ramp_move(
+    axis: AxisModel,
+    coefficients: EnergyCoefficients,
+    law: ThreePhaseLaw,
+    distance: Real,
+    mode: Mode,
+    best: Move,
+) -> Move:
+    """One plant: the feasible move of least energy for mode "t1" or "both"."""
+    if _margin(axis, law, distance, best.duration, _rho(best), _rho(best)) <= 0.0:
+        return best
+
+    if mode == "t1":
+        duration = float(best.duration)
+
+        def candidate(rho: float) -> tuple[float, float]:
+            return duration, rho
+
+    else:
+
+        def candidate(rho: float) -> tuple[float, float]:
+            shortest = float(optimal_duration(coefficients, law, distance, rho))
+            return float(_feasible_duration(axis, law, distance, shortest, rho)), rho
+
+    def energy(rho: float) -> float:
+        duration, r = candidate(rho)
+        if _margin(axis, law, distance, duration, r, r) > 0.0:
+            return np.inf
+        return float(move_energy(coefficients, _plan(law, distance, duration, r)))
+
+    grid = np.linspace(1.0 / _RHO_GRID, 0.5, _RHO_GRID)
+    energies = np.array([energy(r) for r in grid])
+    if not np.any(np.isfinite(energies)):
+        return best
+    k = int(np.argmin(energies))
+    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+    refined = scipy_optimize.minimize_scalar(
+        energy, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10}
+    )
+    rho = float(refined.x) if refined.fun <= energies[k] else float(grid[k])
+    return _plan(law, distance, *candidate(rho))
+
+
+def _rho(move: Move) -> float:
+    return float(np.asarray(move.t1) / np.asarray(move.duration))
+
+
+Solver = Callable[[tuple[int, ...], EnergyCoefficients, AxisModel, float], Move]
+
+
+def _per_element(coefficients: EnergyCoefficients, axis: AxisModel, distance: Real, solve: Solver) -> Move:
+    """Apply a one-plant ``solve(index, coefficients, axis, distance)`` over a sweep."""
+    shape = np.broadcast(np.asarray(coefficients.c1), np.asarray(distance)).shape
+    if not shape:
+        return solve((), coefficients, axis, float(distance))
+    moves = [
+        solve(i, _take(coefficients, i), _take(axis, i), float(np.broadcast_to(distance, shape)[i]))
+        for i in np.ndindex(shape)
+    ]
+    first = moves[0]
+
+    def stack(name: str) -> FloatArray:
+        return np.array([float(getattr(m, name)) for m in moves]).reshape(shape)
+
+    return first.law.plan(stack("distance"), stack("duration"), stack("t1"), stack("t3"))
+
+
+Record = TypeVar("Record", EnergyCoefficients, AxisModel)
+
+
+def _take(record: Record, index: tuple[int, ...]) -> Record:
+    """Element ``index`` of a dataclass whose fields are scalars or arrays of one shape."""
+    values = {
+        name: value if value is None or np.ndim(value) == 0 else float(np.asarray(value)[index])
+        for name, value in vars(record).items()
+    }
+    return type(record)(**values)
+
+
+def _take_move(move: Move, index: tuple[int, ...]) -> Move:
+    """Element ``index`` of a planned sweep of moves."""
+
+    def pick(value: Real | None) -> float | None:
+        return None if value is None else float(np.broadcast_to(value, np.shape(move.duration))[index])
+
+    return Move(
+        move.law,
+        float(np.broadcast_to(move.distance, np.shape(move.duration))[index]),
+        float(np.asarray(move.duration)[index]),
+        pick(move.t1),
+        pick(move.t3),
+    )
