@@ -1,0 +1,132 @@
+"""The ``servo-energy`` command line.
+
+Every command prints a short human table, or one JSON object with ``--json``.
+A user's mistake (bad argument, bad plant file) prints one line on stderr and
+exits with status 2; nothing is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any, NoReturn
+
+from . import __version__
+from .coefficients import round_trip
+from .energy import report
+from .errors import InputError
+from .laws import PROFILES, get_law
+from .optimize import MODES, optimize
+from .output import optimum_record, print_records, report_record, reproduction_records
+from .plant_record import load_plant
+from .reproduction import default_plants_dir, reproduce
+
+__all__ = ["main"]
+
+USAGE_ERROR = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors and exit status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(USAGE_ERROR, f"{self.prog}: error: {message}\n")
+
+
+def _add_move_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("plant", type=Path, help="plant record (TOML), e.g. plants/cartesian_axis.toml")
+    parser.add_argument("--profile", required=True, choices=PROFILES, help="motion law")
+    parser.add_argument("--distance", required=True, type=float, help="L, m (belt) or rad (gear)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="servo-energy", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"servo-energy {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    energy = commands.add_parser("energy", help="closed-form energy of one move and its round trip")
+    _add_move_arguments(energy)
+    energy.add_argument("--T", dest="duration", required=True, type=float, help="move time T, s")
+    energy.add_argument("--t1", type=float, help="acceleration time, s (trapezoidal, cycloidal)")
+    energy.add_argument("--t3", type=float, help="deceleration time, s (default: t1)")
+    energy.set_defaults(run=_energy)
+
+    best = commands.add_parser("optimize", help="minimum round-trip energy timing")
+    _add_move_arguments(best)
+    best.add_argument("--vary", required=True, choices=("T", "t1", "both"), help="what is free")
+    best.add_argument("--t1-ratio", type=float, help="t1/T = t3/T when T varies (e.g. 0.3333)")
+    best.add_argument("--T", dest="duration", type=float, help="fixed T, s, when t1 varies")
+    best.add_argument("--asymmetric", action="store_true", help="with --vary both: t1 and t3 free apart")
+    best.add_argument("--unconstrained", action="store_true", help="ignore max_speed / max_torque")
+    best.set_defaults(run=_optimize)
+
+    table = commands.add_parser("reproduce", help="the paper's Tables 2 and 4, paper beside ours")
+    table.add_argument("--plants", type=Path, help="folder of plant records (default: the shipped plants/)")
+    table.add_argument("--json", action="store_true", help="print one JSON object")
+    table.set_defaults(run=_reproduce)
+    return parser
+
+
+def _energy(args: argparse.Namespace) -> dict[str, Any]:
+    plant = load_plant(args.plant)
+    axis = plant.axis()
+    law = get_law(args.profile, round_trip(axis))
+    move = law.plan(args.distance, args.duration, args.t1, args.t3)
+    return report_record(plant, axis, report(axis, move))
+
+
+def _optimize(args: argparse.Namespace) -> dict[str, Any]:
+    plant = load_plant(args.plant)
+    axis = plant.axis()
+    law = get_law(args.profile, round_trip(axis))
+    mode = args.vary
+    if args.asymmetric:
+        if mode != "both":
+            raise InputError("--asymmetric", True, "goes with --vary both")
+        mode = "asymmetric"
+    if mode != "T" and args.t1_ratio is not None:
+        raise InputError("--t1-ratio", args.t1_ratio, "goes with --vary T")
+    if mode != "t1" and args.duration is not None:
+        raise InputError("--T", args.duration, "goes with --vary t1")
+    assert mode in MODES
+    found = optimize(
+        axis,
+        law,
+        args.distance,
+        mode,
+        t1_ratio=args.t1_ratio,
+        duration=args.duration,
+        constrained=not args.unconstrained,
+    )
+    return optimum_record(plant, axis, found)
+
+
+def _reproduce(args: argparse.Namespace) -> dict[str, Any]:
+    directory = args.plants or default_plants_dir()
+    if not directory.is_dir():
+        raise InputError("--plants", str(directory), "is not a folder of plant records")
+    return reproduction_records(reproduce(directory))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; return the exit status (0, or 2 for a user's mistake)."""
+    args = _parser().parse_args(argv)
+    run: Callable[[argparse.Namespace], dict[str, Any]] = args.run
+    try:
+        record = run(args)
+    except InputError as exc:
+        print(f"servo-energy: error: {exc}", file=sys.stderr)
+        return USAGE_ERROR
+    if args.json:
+        print(json.dumps(record, indent=2, allow_nan=False))
+    else:
+        print_records(record)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,64 @@
+"""Reproduce the paper's Tables 2 and 4 from the plant records: paper beside ours."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from .laws import get_law
+from .optimize import optimize
+from .paper import TABLE_2, TABLE_4, PublishedOptimum
+from .plant_record import load_plant
+
+__all__ = ["ReproducedOptimum", "default_plants_dir", "reproduce"]
+
+
+@dataclass(frozen=True)
+class ReproducedOptimum:
+    """A published optimum and ours: location (T* in s or t1*/T) and energy (J)."""
+
+    published: PublishedOptimum
+    location: float
+    energy: float
+
+    @property
+    def location_deviation(self) -> float:
+        """Ours minus paper, in the location's unit."""
+        return self.location - self.published.location
+
+    @property
+    def energy_deviation(self) -> float:
+        """Ours minus paper, J."""
+        return self.energy - self.published.energy
+
+    @property
+    def energy_deviation_percent(self) -> float:
+        """Ours minus paper, % of the paper's value."""
+        return 100.0 * self.energy_deviation / self.published.energy
+
+
+def default_plants_dir() -> Path:
+    """``plants/`` of the source tree this package is installed from (editable installs)."""
+    return Path(__file__).resolve().parents[2] / "plants"
+
+
+def reproduce(plants_dir: Path | None = None) -> list[ReproducedOptimum]:
+    """Optimise every entry of Tables 2 and 4 with the shipped plant records.
+
+    Test T uses t1 = t3 = T/3; Test t1 uses the table's fixed T.  Energies are
+    round trip for Table 2 and one way for Table 4, as the tables are read.
+    """
+    directory = plants_dir or default_plants_dir()
+    rows = []
+    for entry in TABLE_2 + TABLE_4:
+        axis = load_plant(directory / entry.plant).axis()
+        law = get_law(entry.profile)
+        if entry.test == "T":
+            best = optimize(axis, law, entry.distance, "T", t1_ratio=1.0 / 3.0, constrained=False)
+            location = float(best.move.duration)
+        else:
+            best = optimize(axis, law, entry.distance, "t1", duration=entry.duration, constrained=False)
+            location = float(best.move.t1) / float(best.move.duration)  # type: ignore[arg-type]
+        energy = best.energy_round_trip if entry.basis == "round_trip" else best.energy_one_way
+        rows.append(ReproducedOptimum(entry, location, float(energy)))
+    return rows
