@@ -7,7 +7,7 @@ the same timing; see :func:`servo_energy.coefficients.round_trip`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -20,6 +20,9 @@ __all__ = ["MoveReport", "Peaks", "move_energy", "motor_peaks", "report"]
 
 PEAK_SAMPLES = 2049
 """Samples per move for the peak search (phase boundaries are added exactly)."""
+
+PEAK_CHUNK = 2048
+"""Moves whose peaks are searched at once: bounds memory to ~PEAK_CHUNK * PEAK_SAMPLES floats."""
 
 
 def move_energy(coefficients: EnergyCoefficients, move: Move) -> Real:
@@ -52,9 +55,10 @@ class Peaks:
 
 def sample_times(move: Move, samples: int = PEAK_SAMPLES) -> FloatArray:
     """Uniform samples of ``[0, T]`` plus the law's phase boundaries (leading axis: time)."""
-    fractions = np.linspace(0.0, 1.0, samples).reshape((-1,) + (1,) * np.ndim(move.duration))
-    uniform = fractions * np.asarray(move.duration)
-    edges = np.stack([np.broadcast_to(b, np.shape(move.duration)) for b in move.breakpoints()])
+    shape = move.shape
+    fractions = np.linspace(0.0, 1.0, samples).reshape((-1,) + (1,) * len(shape))
+    uniform = fractions * np.broadcast_to(move.duration, shape)
+    edges = np.stack([np.broadcast_to(b, shape) for b in move.breakpoints()])
     # take each boundary from both sides so a jump in acceleration is seen whole
     nudge = 1e-12 * np.asarray(move.duration)
     return np.concatenate([uniform, edges - nudge, edges + nudge, edges])
@@ -64,8 +68,34 @@ def motor_peaks(axis: AxisModel, move: Move, samples: int = PEAK_SAMPLES) -> Pea
     """Peaks of ``tau_m = Kr (J_eq a + f_v v + F_c)`` and ``omega_m = v / Kr`` over a round trip.
 
     The return move is the forward move mirrored, so its torque is the same
-    expression with the return move's constant force.
+    expression with the return move's constant force.  A sweep is searched
+    ``PEAK_CHUNK`` moves at a time.
     """
+    shape = np.broadcast_shapes(move.shape, *(np.shape(getattr(axis, f.name)) for f in fields(axis)))
+    size = int(np.prod(shape))
+    if size <= PEAK_CHUNK:
+        return _peaks(axis, move, samples)
+    torque, speed = np.empty(size), np.empty(size)
+    for start in range(0, size, PEAK_CHUNK):
+        part = slice(start, start + PEAK_CHUNK)
+        chunk = replace(_flat_part(move, shape, part), law=move.law.part(shape, part))
+        found = _peaks(_flat_part(axis, shape, part), chunk, samples)
+        torque[part], speed[part] = found.torque, found.speed
+    return Peaks(torque.reshape(shape), speed.reshape(shape))
+
+
+def _flat_part(record, shape: tuple[int, ...], part: slice):  # type: ignore[no-untyped-def]
+    """The ``part`` of a sweep's dataclass, every array field broadcast to ``shape`` and flattened."""
+    changes = {
+        f.name: np.broadcast_to(value, shape).reshape(-1)[part]
+        for f in fields(record)
+        if isinstance(value := getattr(record, f.name), float | int | np.ndarray)
+        and not isinstance(value, bool)
+    }
+    return replace(record, **changes)
+
+
+def _peaks(axis: AxisModel, move: Move, samples: int) -> Peaks:
     kin = move.at_time(sample_times(move, samples))
     dynamic = axis.equivalent_inertia * kin.a + axis.viscous * kin.v
     torque = np.maximum(np.abs(dynamic + axis.constant_force(1)), np.abs(dynamic + axis.constant_force(-1)))

@@ -40,7 +40,7 @@ Mode = Literal["T", "t1", "both", "asymmetric"]
 MODES: tuple[Mode, ...] = ("T", "t1", "both", "asymmetric")
 
 _RHO_MIN = 1e-9  # smallest ramp fraction t1/T searched
-_RHO_GRID = 400  # ramp fractions scanned to locate a constraint boundary
+_RHO_GRID = 48  # ramp fractions scanned to locate a constraint boundary (then refined)
 
 
 @dataclass(frozen=True)
@@ -100,7 +100,8 @@ def optimize(
     move = unconstrained
     if constrained and axis.has_limits:
         move = _constrained(axis, coefficients, law, distance, mode, unconstrained)
-    feasible = motor_peaks(axis, move).feasible(axis)
+    no_limits = np.ones(move.shape, dtype=bool)
+    feasible = motor_peaks(axis, move).feasible(axis) if axis.has_limits else no_limits
     changed = np.asarray(move.duration) != np.asarray(unconstrained.duration)
     if move.t1 is not None and unconstrained.t1 is not None:
         changed = changed | (np.asarray(move.t1) != np.asarray(unconstrained.t1))
@@ -133,7 +134,9 @@ def _unconstrained(
             _check_ratio(t1_ratio)
         elif t1_ratio is not None:
             raise ProfileError("t1_ratio", t1_ratio, f"profile '{law.name}' has no ramp time")
-        return _plan(law, distance, optimal_duration(coefficients, law, distance, t1_ratio), t1_ratio)
+        return _plan(
+            law, distance, _finite(optimal_duration(coefficients, law, distance, t1_ratio)), t1_ratio
+        )
     if not isinstance(law, ThreePhaseLaw):
         raise ProfileError("vary", mode, f"profile '{law.name}' has no ramp time; vary T")
     if mode == "t1":
@@ -144,8 +147,20 @@ def _unconstrained(
         return _plan(law, distance, duration, rho)
     if mode == "both":
         rho = _joint_ramp_fraction(coefficients, law, distance)
-        return _plan(law, distance, optimal_duration(coefficients, law, distance, rho), rho)
+        return _plan(law, distance, _finite(optimal_duration(coefficients, law, distance, rho)), rho)
     return _asymmetric(coefficients, axis, law, distance, limits=False)
+
+
+def _finite(duration: FloatArray) -> FloatArray:
+    """Refuse a sweep with a plant that has no finite optimum (no constant force, c4 = 0)."""
+    if not np.all(np.isfinite(duration)):
+        raise InputError(
+            "constant force",
+            0.0,
+            "is zero (no Coulomb friction, brake or gravity): energy falls as T grows, "
+            "so there is no finite minimum-energy T; fix T and vary t1",
+        )
+    return duration
 
 
 def _check_ratio(t1_ratio: Real) -> None:
@@ -185,9 +200,10 @@ def optimal_duration(
 
             def excess(duration: FloatArray) -> FloatArray:
                 slope = cost_shape_slope(w * duration / 2.0)
-                return 2.0 * length * np.sqrt(c1) * slope - np.sqrt(c4) * duration**2
+                surplus: FloatArray = 2.0 * length * np.sqrt(c1) * slope - np.sqrt(c4) * duration**2
+                return surplus
 
-            result = bisect(excess, 0.5 * cubic, 4.0 * (cubic + viscous), geometric=True)
+            result = bisect(excess, 0.5 * cubic, 4.0 * (cubic + viscous), geometric=True, iterations=60)
         else:
             iv, ia = law.shape_integrals(rho, rho)  # type: ignore[attr-defined]
             viscous = c2 * length**2 * iv
@@ -204,16 +220,25 @@ def ramp_slope(coefficients: EnergyCoefficients, law: ThreePhaseLaw, duration: R
 def optimal_ramp_fraction(
     coefficients: EnergyCoefficients, law: ThreePhaseLaw, distance: Real, duration: Real
 ) -> FloatArray:
-    """Energy-minimising ``rho = t1/T = t3/T`` at fixed T.
+    """Energy-minimising ``rho = t1/T = t3/T`` at fixed T, in closed form.
 
-    For trapezoidal: root of ``2 c2 t^3 - T c2 t^2 - 9 c1 t + 3 T c1 = 0`` (Eq. 9), t = rho T.
+    ``dE/drho = 0`` is ``c2 T^2 (1 - kappa - kappa rho) rho^2 + c1 lam (3 rho - 1) = 0``
+    (for trapezoidal, Eq. (9): ``2 c2 t^3 - T c2 t^2 - 9 c1 t + 3 T c1 = 0``).  With
+    ``u = 1/rho`` and ``eps = c2 T^2 / (c1 lam)`` it is the monic cubic
+    ``u^3 - 3 u^2 - eps (1 - kappa) u + eps kappa = 0``, whose largest root (> 2) is
+    the optimum; ``u = y + 1`` depresses it to ``y^3 + p y + q = 0`` with
+    ``p = -(3 + eps (1 - kappa))``, ``q = eps (2 kappa - 1) - 2``, solved by the
+    trigonometric formula.  ``eps = 0`` gives ``rho = 1/3``.  ``distance`` does not enter.
     """
-    shape = np.broadcast(np.asarray(coefficients.c1), np.asarray(duration), np.asarray(distance)).shape
-    return bisect(
-        lambda rho: ramp_slope(coefficients, law, duration, rho),
-        np.full(shape, _RHO_MIN),
-        np.full(shape, 0.5),
-    )
+    del distance
+    eps = np.asarray(coefficients.c2 * duration**2 / (coefficients.c1 * law.lam), dtype=float)
+    kappa = law.kappa
+    p = -(3.0 + eps * (1.0 - kappa))
+    q = eps * (2.0 * kappa - 1.0) - 2.0
+    argument = np.clip(1.5 * q / p * np.sqrt(-3.0 / p), -1.0, 1.0)
+    y = 2.0 * np.sqrt(-p / 3.0) * np.cos(np.arccos(argument) / 3.0)
+    rho: FloatArray = 1.0 / (1.0 + y)
+    return rho
 
 
 def _joint_ramp_fraction(coefficients: EnergyCoefficients, law: ThreePhaseLaw, distance: Real) -> FloatArray:
@@ -223,7 +248,7 @@ def _joint_ramp_fraction(coefficients: EnergyCoefficients, law: ThreePhaseLaw, d
     def slope(rho: FloatArray) -> FloatArray:
         return ramp_slope(coefficients, law, optimal_duration(coefficients, law, distance, rho), rho)
 
-    return bisect(slope, np.full(shape, _RHO_MIN), np.full(shape, 0.5))
+    return bisect(slope, np.full(shape, _RHO_MIN), np.full(shape, 0.5), iterations=60)
 
 
 def _asymmetric(
@@ -252,18 +277,21 @@ def _asymmetric(
     t0 = float(start.duration)
     rho0 = float(np.asarray(start.t1)) / t0
 
+    def timing(z: FloatArray) -> tuple[float, float, float]:
+        """``(T, t1/T, t3/T)``; SLSQP may step past t1 + t3 = T, which is projected back."""
+        total = max(float(z[1] + z[2]), 1.0)
+        return t0 * float(np.exp(z[0])), float(z[1]) / total, float(z[2]) / total
+
     def energy(z: FloatArray) -> float:
-        duration, r1, r3 = t0 * np.exp(z[0]), z[1], z[2]
+        duration, r1, r3 = timing(z)
         return float(move_energy(coefficients, law.plan(distance, duration, r1 * duration, r3 * duration)))
+
+    def margin(z: FloatArray) -> float:
+        return -float(_margin(axis, law, distance, *timing(z)))
 
     constraints: list[dict[str, object]] = [{"type": "ineq", "fun": lambda z: 1.0 - z[1] - z[2]}]
     if limits:
-        constraints.append(
-            {
-                "type": "ineq",
-                "fun": lambda z: -_margin(axis, law, distance, t0 * np.exp(z[0]), z[1], z[2]),
-            }
-        )
+        constraints.append({"type": "ineq", "fun": margin})
     result = scipy_optimize.minimize(
         energy,
         np.array([0.0, rho0, rho0]),
@@ -272,8 +300,13 @@ def _asymmetric(
         constraints=constraints,
         options={"ftol": 1e-14, "maxiter": 500},
     )
-    duration = t0 * float(np.exp(result.x[0]))
-    return law.plan(distance, duration, result.x[1] * duration, result.x[2] * duration)
+    duration, r1, r3 = timing(result.x)
+    if not limits:
+        return law.plan(distance, duration, r1 * duration, r3 * duration)
+    # the sampled torque peak is not smooth: make SLSQP's answer feasible by growing T
+    duration = float(_feasible_duration(axis, law, distance, duration, r1, r3))
+    found = law.plan(distance, duration, r1 * duration, r3 * duration)
+    return min((found, start), key=lambda move: float(move_energy(coefficients, move)))
 
 
 def _joint_start(
@@ -330,25 +363,32 @@ def _constrained(
 
 
 def _feasible_duration(
-    axis: AxisModel, law: MotionLaw, distance: Real, duration: Real, rho: Real | None
+    axis: AxisModel,
+    law: MotionLaw,
+    distance: Real,
+    duration: Real,
+    rho1: Real | None,
+    rho3: Real | None = None,
 ) -> FloatArray:
-    """Smallest feasible T >= ``duration``: peaks fall as T grows, so bisect the margin."""
+    """Smallest feasible T >= ``duration`` at fixed ramp fractions: peaks fall as T grows."""
+    rho3 = rho1 if rho3 is None else rho3
 
     def margin(t: FloatArray) -> FloatArray:
-        return _margin(axis, law, distance, t, rho, rho)
+        return _margin(axis, law, distance, t, rho1, rho3)
 
     lo = np.asarray(duration, dtype=float)
+    needs = margin(lo) > 0.0
+    if not np.any(needs):
+        return lo
     hi = lo.copy()
     for _ in range(60):  # grow the bracket until every element is feasible (or hopeless)
         grow = margin(hi) > 0.0
         if not np.any(grow):
             break
         hi = np.where(grow, 2.0 * hi, hi)
-    needs = margin(lo) > 0.0
     reachable = margin(hi) <= 0.0
-    found = bisect(margin, lo, hi, geometric=True, iterations=60)
-    # the bisection ends on the feasible side of the boundary
-    return np.where(needs & reachable, np.maximum(found, lo), lo)
+    found = bisect(margin, lo, hi, geometric=True, iterations=60, non_positive_side=True)
+    return np.where(needs & reachable, found, lo)
 
 
 def _feasible_ramp_move(
@@ -360,38 +400,64 @@ def _feasible_ramp_move(
     best: Move,
 ) -> Move:
     """One plant: the feasible move of least energy for mode "t1" or "both"."""
-    if _margin(axis, law, distance, best.duration, _rho(best), _rho(best)) <= 0.0:
+    rho_best = _rho(best)
+    if _margin(axis, law, distance, best.duration, rho_best, rho_best) <= 0.0:
         return best
-
+    grid = np.linspace(1.0 / _RHO_GRID, 0.5, _RHO_GRID)
     if mode == "t1":
         duration = float(best.duration)
+        return _nearest_feasible_ramp(axis, coefficients, law, float(distance), duration, rho_best, grid)
 
-        def candidate(rho: float) -> tuple[float, float]:
-            return duration, rho
-
-    else:
-
-        def candidate(rho: float) -> tuple[float, float]:
-            shortest = float(optimal_duration(coefficients, law, distance, rho))
-            return float(_feasible_duration(axis, law, distance, shortest, rho)), rho
+    def timing(rho: float) -> float:
+        """T(rho): the energy-optimal T for this rho, grown until feasible."""
+        shortest = float(optimal_duration(coefficients, law, distance, rho))
+        return float(_feasible_duration(axis, law, distance, shortest, rho))
 
     def energy(rho: float) -> float:
-        duration, r = candidate(rho)
-        if _margin(axis, law, distance, duration, r, r) > 0.0:
-            return np.inf
-        return float(move_energy(coefficients, _plan(law, distance, duration, r)))
+        return float(move_energy(coefficients, _plan(law, distance, timing(rho), rho)))
 
-    grid = np.linspace(1.0 / _RHO_GRID, 0.5, _RHO_GRID)
     energies = np.array([energy(r) for r in grid])
-    if not np.any(np.isfinite(energies)):
-        return best
     k = int(np.argmin(energies))
-    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+    bounds = (grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)])
     refined = scipy_optimize.minimize_scalar(
-        energy, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10}
+        energy, bounds=bounds, method="bounded", options={"xatol": 1e-10}
     )
     rho = float(refined.x) if refined.fun <= energies[k] else float(grid[k])
-    return _plan(law, distance, *candidate(rho))
+    move = _plan(law, distance, timing(rho), rho)
+    return move if _margin(axis, law, distance, move.duration, rho, rho) <= 0.0 else best
+
+
+def _nearest_feasible_ramp(
+    axis: AxisModel,
+    coefficients: EnergyCoefficients,
+    law: ThreePhaseLaw,
+    distance: float,
+    duration: float,
+    rho_best: float,
+    grid: FloatArray,
+) -> Move:
+    """Fixed T: E is unimodal in rho, so the best feasible rho is a boundary next to ``rho_best``."""
+
+    def margin(rho: FloatArray) -> FloatArray:
+        return _margin(axis, law, distance, duration, rho, rho)
+
+    margins = margin(grid)
+    candidates = []
+    for side in (grid < rho_best, grid > rho_best):
+        feasible = side & (margins <= 0.0)
+        if not np.any(feasible):
+            continue
+        index = np.flatnonzero(feasible)
+        inner = index[-1] if side[0] else index[0]  # the feasible grid point nearest rho_best
+        outer = grid[inner + 1] if side[0] else grid[inner - 1] if inner > 0 else rho_best
+        outer = min(outer, rho_best) if side[0] else max(outer, rho_best)
+        rho = float(
+            bisect(margin, np.array(outer), np.array(grid[inner]), iterations=60, non_positive_side=True)
+        )
+        candidates.append(_plan(law, distance, duration, rho))
+    if not candidates:
+        return _plan(law, distance, duration, rho_best)
+    return min(candidates, key=lambda move: float(move_energy(coefficients, move)))
 
 
 def _rho(move: Move) -> float:
@@ -434,12 +500,12 @@ def _take_move(move: Move, index: tuple[int, ...]) -> Move:
     """Element ``index`` of a planned sweep of moves."""
 
     def pick(value: Real | None) -> float | None:
-        return None if value is None else float(np.broadcast_to(value, np.shape(move.duration))[index])
+        return None if value is None else float(np.broadcast_to(value, move.shape)[index])
 
     return Move(
         move.law,
-        float(np.broadcast_to(move.distance, np.shape(move.duration))[index]),
-        float(np.asarray(move.duration)[index]),
+        float(np.broadcast_to(move.distance, move.shape)[index]),
+        float(np.broadcast_to(move.duration, move.shape)[index]),
         pick(move.t1),
         pick(move.t3),
     )

@@ -11,6 +11,7 @@ before 0 the axis rests at 0, after ``T`` at ``L``.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import ClassVar
@@ -51,6 +52,12 @@ class Move:
     t1: Real | None = None
     t3: Real | None = None
 
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Broadcast shape of the move's fields: ``()`` for one move, else the sweep's."""
+        fields = [self.distance, self.duration] + [f for f in (self.t1, self.t3) if f is not None]
+        return np.broadcast(*(np.asarray(f) for f in fields)).shape
+
     def at_time(self, t: Real) -> Kinematics:
         """q, v, a at time ``t`` (s), broadcast against the move's fields."""
         return self.law.kinematics(self, np.asarray(t, dtype=float))
@@ -71,6 +78,10 @@ class Move:
 
 
 def _check_positive(name: str, value: Real, unit: str) -> None:
+    if isinstance(value, float | int):  # one move: plain floats, no numpy overhead
+        if not (math.isfinite(value) and value > 0.0):
+            raise InputError(name, float(value), f"must be a finite number > 0 {unit}")
+        return
     values = np.asarray(value, dtype=float)
     bad = ~(np.isfinite(values) & (values > 0.0))
     if np.any(bad):
@@ -111,6 +122,10 @@ class MotionLaw(ABC):
         t3 = t1 if t3 is None else t3
         _check_positive("t1", t1, "s")
         _check_positive("t3", t3, "s")
+        if isinstance(t1, float | int) and isinstance(t3, float | int) and isinstance(duration, float | int):
+            if t1 + t3 - duration > 1e-12 * duration:
+                raise InputError("t1 + t3", float(t1 + t3), "must not exceed T")
+            return Move(self, distance, duration, t1, t3)
         excess = np.asarray(t1, dtype=float) + np.asarray(t3, dtype=float) - np.asarray(duration)
         bad = excess > 1e-12 * np.asarray(duration)
         if np.any(bad):
@@ -126,6 +141,11 @@ class MotionLaw(ABC):
     def integrals(self, move: Move) -> tuple[Real, Real]:
         """Closed-form ``(int v^2 dt, int a^2 dt)`` over the move."""
 
+    def part(self, shape: tuple[int, ...], part: slice) -> MotionLaw:
+        """This law for the flattened ``part`` of a sweep of ``shape`` (laws with plant data slice it)."""
+        del shape, part
+        return self
+
     def breakpoints(self, move: Move) -> list[Real]:
         """Phase boundaries of ``move`` (s); by default only its ends."""
         return [0.0 * np.asarray(move.duration), move.duration]
@@ -133,7 +153,8 @@ class MotionLaw(ABC):
 
 def normalised_time(move: Move, t: FloatArray) -> FloatArray:
     """``s = clip(t / T, 0, 1)``: the law's normalised time."""
-    return np.clip(t / np.asarray(move.duration), 0.0, 1.0)
+    s: FloatArray = np.clip(t / np.asarray(move.duration), 0.0, 1.0)
+    return s
 
 
 def at_rest_outside(move: Move, t: FloatArray, kin: Kinematics) -> Kinematics:

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._types import FloatArray, Real
 from .base import Kinematics, MotionLaw, Move, at_rest_outside
@@ -35,11 +36,11 @@ from .base import Kinematics, MotionLaw, Move, at_rest_outside
 __all__ = ["OptimalLaw", "cost_shape", "cost_shape_slope", "shape_integrals"]
 
 _SERIES_LIMIT = 1.0
-_TERMS = 14
+_TERMS = 11  # x <= 1: the first omitted term is below 1/23! ~ 4e-23
 _FACT = [float(math.factorial(k)) for k in range(2 * _TERMS + 3)]
 
 
-def _split(x: Real) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _split(x: Real) -> tuple[NDArray[np.bool_], FloatArray, FloatArray]:
     """``(small, xs, xl)``: the series mask, x clipped for the series, x clipped for tanh forms."""
     x = np.asarray(x, dtype=float)
     return x <= _SERIES_LIMIT, np.minimum(x, _SERIES_LIMIT), np.maximum(x, _SERIES_LIMIT)
@@ -120,6 +121,11 @@ class OptimalLaw(MotionLaw):
 
     def __init__(self, weight_ratio: Real) -> None:
         self.weight_ratio = weight_ratio
+
+    def part(self, shape: tuple[int, ...], part: slice) -> OptimalLaw:
+        if np.ndim(self.weight_ratio) == 0:
+            return self
+        return OptimalLaw(np.broadcast_to(self.weight_ratio, shape).reshape(-1)[part])
 
     def half_argument(self, move: Move) -> FloatArray:
         """``x = w T / 2`` (dimensionless)."""
