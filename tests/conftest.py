@@ -1,0 +1,70 @@
+"""Shared strategies and helpers: random plants, laws and timings."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from hypothesis import strategies as st
+
+from servo_energy.coefficients import round_trip
+from servo_energy.laws import PROFILES, OptimalLaw, get_law
+from servo_energy.plant import AxisModel
+
+ROOT = Path(__file__).resolve().parents[1]
+PLANTS = ROOT / "plants"
+
+
+def log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:
+    """Floats spread evenly in log scale over [lo, hi]."""
+    return st.floats(np.log10(lo), np.log10(hi)).map(lambda e: float(10.0**e))
+
+
+def maybe_zero(strategy: st.SearchStrategy[float]) -> st.SearchStrategy[float]:
+    return st.one_of(st.just(0.0), strategy)
+
+
+@st.composite
+def axes(draw: st.DrawFn) -> AxisModel:
+    """A random plausible axis: belt or gear, with friction, brake and gravity."""
+    belt = draw(st.booleans())
+    ratio = draw(log_uniform(1e-3, 0.1) if belt else log_uniform(0.01, 1.0))
+    torque_constant = draw(log_uniform(0.05, 5.0))
+    load = draw(maybe_zero(log_uniform(0.1, 500.0) if belt else log_uniform(1e-5, 1.0)))
+    return AxisModel(
+        ratio=ratio,
+        motor_inertia=draw(log_uniform(1e-5, 0.1)),
+        load_inertia=load,
+        viscous=draw(maybe_zero(log_uniform(1e-3, 500.0))),
+        resisting_force=draw(maybe_zero(log_uniform(1e-2, 1000.0))),
+        gravity_force=draw(st.floats(-1.0, 1.0)) * load * 9.81 if belt else 0.0,
+        torque_constant=torque_constant,
+        back_emf_constant=torque_constant * draw(st.floats(0.5, 1.5)),
+        resistance=draw(log_uniform(0.05, 20.0)),
+    )
+
+
+@st.composite
+def moves(draw: st.DrawFn, axis: AxisModel):  # type: ignore[no-untyped-def]
+    """A random move of a random law on ``axis``: distance, T and (for ramp laws) t1, t3."""
+    law = get_law(draw(st.sampled_from(PROFILES)), round_trip(axis))
+    distance = draw(log_uniform(1e-3, 10.0))
+    duration = draw(log_uniform(0.05, 30.0))
+    if not law.has_ramp_times:
+        return law.plan(distance, duration)
+    rho1 = draw(st.floats(0.01, 0.98))
+    rho3 = draw(st.floats(0.01, 1.0 - rho1))
+    return law.plan(distance, duration, rho1 * duration, rho3 * duration)
+
+
+def quadrature_points(move) -> list[float] | None:  # type: ignore[no-untyped-def]
+    """Where a reference quadrature must look: phase boundaries, and the optimal law's
+    boundary layers of width 1/w at both ends (quad steps over them otherwise)."""
+    duration = float(move.duration)
+    points = {float(b) for b in move.breakpoints()[1:-1]}
+    if isinstance(move.law, OptimalLaw) and float(move.law.weight_ratio) * duration > 2.0:
+        for k in (1.0, 3.0, 10.0, 30.0):
+            edge = k / float(move.law.weight_ratio)
+            if edge < duration / 2:
+                points |= {edge, duration - edge}
+    return sorted(points) or None

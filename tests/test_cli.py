@@ -1,0 +1,135 @@
+"""The console script as a user runs it: JSON contract, tables, exit status 2 on mistakes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from conftest import PLANTS, ROOT
+
+AXIS = str(PLANTS / "cartesian_axis.toml")
+KEYS = {
+    "profile",
+    "T",
+    "t1",
+    "t3",
+    "distance",
+    "energy_one_way",
+    "energy_round_trip",
+    "peak_torque",
+    "peak_speed",
+    "feasible",
+}
+
+
+def cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "servo_energy", *args], capture_output=True, text=True, cwd=ROOT, timeout=120
+    )
+
+
+def json_of(*args: str) -> dict:  # type: ignore[type-arg]
+    done = cli(*args, "--json")
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout)  # type: ignore[no-any-return]
+
+
+def test_energy_json() -> None:
+    out = json_of(
+        "energy",
+        AXIS,
+        "--profile",
+        "trapezoidal",
+        "--distance",
+        "0.25",
+        "--T",
+        "1.0",
+        "--t1",
+        "0.3",
+        "--t3",
+        "0.4",
+    )
+    assert out.keys() >= KEYS
+    assert (out["T"], out["t1"], out["t3"]) == (1.0, 0.3, 0.4)
+    assert out["energy_round_trip"] == pytest.approx(2 * out["energy_one_way"])
+    assert out["feasible"] is True
+
+
+def test_optimize_modes_json() -> None:
+    test_t = json_of(
+        "optimize",
+        AXIS,
+        "--profile",
+        "cycloidal",
+        "--distance",
+        "0.25",
+        "--vary",
+        "T",
+        "--t1-ratio",
+        "0.333333333333",
+    )
+    assert test_t.keys() >= KEYS
+    assert round(test_t["T"], 2) == 1.45 and round(test_t["energy_round_trip"], 1) == 140.1
+    test_t1 = json_of(
+        "optimize", AXIS, "--profile", "trapezoidal", "--distance", "0.25", "--vary", "t1", "--T", "1.0"
+    )
+    assert round(test_t1["t1"], 3) == 0.333
+    both = json_of(
+        "optimize", AXIS, "--profile", "trapezoidal", "--distance", "0.25", "--vary", "both", "--asymmetric"
+    )
+    assert both["mode"] == "asymmetric" and both["t1"] == pytest.approx(both["t3"], rel=1e-3)
+    bound = json_of("optimize", AXIS, "--profile", "optimal", "--distance", "0.25", "--vary", "T")
+    assert bound["t1"] is None and bound["energy_round_trip"] < test_t["energy_round_trip"]
+
+
+def test_reproduce_prints_both_tables() -> None:
+    done = cli("reproduce")
+    assert done.returncode == 0, done.stderr
+    assert "137.87" in done.stdout and "servo_bench_planetary" in done.stdout
+    out = json_of("reproduce")
+    assert len(out["entries"]) == 8
+
+
+def test_human_table() -> None:
+    done = cli("energy", AXIS, "--profile", "poly345", "--distance", "0.25", "--T", "1.5")
+    assert done.returncode == 0
+    assert "energy_round_trip" in done.stdout and " J" in done.stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (
+            ["energy", AXIS, "--profile", "trapezoidal", "--distance", "0.25", "--T", "-1", "--t1", "0.3"],
+            "T = -1.0",
+        ),
+        (
+            ["energy", AXIS, "--profile", "trapezoidal", "--distance", "0.25", "--T", "1", "--t1", "0.6"],
+            "t1 + t3",
+        ),
+        (
+            ["energy", AXIS, "--profile", "trapezoidal", "--distance", "0", "--T", "1", "--t1", "0.3"],
+            "distance",
+        ),
+        (["energy", AXIS, "--profile", "zigzag", "--distance", "1", "--T", "1"], "zigzag"),
+        (["energy", "plants/none.toml", "--profile", "poly345", "--distance", "1", "--T", "1"], "none.toml"),
+        (
+            ["energy", AXIS, "--profile", "poly345", "--distance", "1", "--T", "1", "--t1", "0.2"],
+            "no ramp time",
+        ),
+        (["optimize", AXIS, "--profile", "optimal", "--distance", "1", "--vary", "t1", "--T", "1"], "vary T"),
+        (["optimize", AXIS, "--profile", "trapezoidal", "--distance", "1", "--vary", "T"], "t1_ratio"),
+        (["optimize", AXIS, "--profile", "trapezoidal", "--distance", "1", "--vary", "t1"], "T"),
+        (["energy", AXIS, "--profile", "trapezoidal", "--distance", "x", "--T", "1"], "invalid float"),
+    ],
+)
+def test_mistakes_exit_2_with_one_line(args: list[str], needle: str) -> None:
+    done = cli(*args)
+    assert done.returncode == 2
+    assert done.stdout == ""
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0]
+    assert "Traceback" not in done.stderr

@@ -1,0 +1,126 @@
+"""Closed-form energy against the numerical integral of e(t) i(t), from first principles.
+
+The reference does not use b1..b6: it computes the motor torque from the load
+dynamics, the current from Kt, the voltage from R and Ke, and integrates
+e(t) i(t) over the forward move and the mirrored return move.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import quad
+
+from conftest import axes, moves, quadrature_points
+from servo_energy.coefficients import move_coefficients, round_trip
+from servo_energy.energy import motor_peaks, move_energy, report
+from servo_energy.laws import PROFILES, get_law
+from servo_energy.plant import AxisModel
+
+pytestmark = pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")  # reference quad noise
+
+
+def electrical_power(axis: AxisModel, move, t: float, direction: int) -> float:  # type: ignore[no-untyped-def]
+    """``e i`` at time t of the forward (+1) or return (-1) move, from the physics."""
+    kin = move.at_time(t)
+    v, a = direction * float(kin.v), direction * float(kin.a)  # return: q(t) = L - q_fwd(t)
+    moving = np.sign(v)
+    force = (
+        axis.equivalent_inertia * a + axis.viscous * v + axis.resisting_force * moving + axis.gravity_force
+    )
+    current = axis.ratio * force / axis.torque_constant
+    voltage = axis.resistance * current + axis.back_emf_constant * v / axis.ratio
+    return voltage * current
+
+
+def integrated_energy(axis: AxisModel, move, direction: int, gross: bool = False) -> float:  # type: ignore[no-untyped-def]
+    """``int e i dt`` (J), or ``int |e i| dt`` with ``gross``."""
+    points = quadrature_points(move)
+    sign = abs if gross else float
+    value, _ = quad(
+        lambda t: sign(electrical_power(axis, move, t, direction)),
+        0.0,
+        float(move.duration),
+        points=points,
+        epsabs=0.0,
+        epsrel=1e-13,
+        limit=800,
+    )
+    return float(value)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.data())
+def test_closed_form_equals_integral_of_power(data: st.DataObject) -> None:
+    axis = data.draw(axes())
+    move = data.draw(moves(axis))
+    forward = integrated_energy(axis, move, 1)
+    back = integrated_energy(axis, move, -1)
+    found = report(axis, move)
+    # The error is measured against the gross energy int |e i| dt: where motoring and
+    # generating cancel (e.g. an overhauling return move) the net can be ~0 while the
+    # quadrature's own error scales with the gross.
+    scale = integrated_energy(axis, move, 1, gross=True) + integrated_energy(axis, move, -1, gross=True)
+    assert float(found.energy_one_way) == pytest.approx(forward, rel=1e-9, abs=1e-9 * scale)
+    assert float(found.energy_return) == pytest.approx(back, rel=1e-9, abs=1e-9 * scale)
+    assert float(found.energy_round_trip) == pytest.approx(forward + back, rel=1e-9, abs=1e-9 * scale)
+    assert float(move_energy(round_trip(axis), move)) == pytest.approx(
+        forward + back, rel=1e-9, abs=1e-9 * scale
+    )
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.data())
+def test_no_law_beats_the_optimal_law(data: st.DataObject) -> None:
+    axis = data.draw(axes())
+    coefficients = round_trip(axis)
+    optimal = get_law("optimal", coefficients)
+    move = data.draw(moves(axis))
+    bound = move_energy(coefficients, optimal.plan(move.distance, move.duration))
+    assert float(move_energy(coefficients, move)) >= float(bound) * (1.0 - 1e-12) - 1e-12 * abs(float(bound))
+
+
+def test_optimal_law_is_a_strict_improvement_on_each_paper_law() -> None:
+    axis = AxisModel(0.0066, 0.0117, 95.0, 0.161, 305.5, 0.0, 1.15, 0.726, 3.65)
+    coefficients = move_coefficients(axis)
+    bound = move_energy(coefficients, get_law("optimal", coefficients).plan(0.25, 1.2))
+    for name in PROFILES[:-1]:
+        law = get_law(name)
+        move = law.plan(0.25, 1.2, 0.4) if law.has_ramp_times else law.plan(0.25, 1.2)
+        assert move_energy(coefficients, move) > bound + 0.1  # J
+
+
+def test_gravity_makes_the_two_moves_differ_and_the_sum_is_independent_of_it() -> None:
+    """Lifting costs m g L more than the flat move, lowering returns it: the sum only sees Joule."""
+    flat = AxisModel(0.01, 1e-3, 20.0, 5.0, 50.0, 0.0, 0.5, 0.5, 1.0)
+    lifted = AxisModel(0.01, 1e-3, 20.0, 5.0, 50.0, 20.0 * 9.81, 0.5, 0.5, 1.0)
+    move = get_law("trapezoidal").plan(0.5, 1.0, 0.3)
+    e_flat, e_up = report(flat, move), report(lifted, move)
+    assert e_up.energy_one_way > e_flat.energy_one_way + 0.9 * 20.0 * 9.81 * 0.5
+    assert e_up.energy_return < e_flat.energy_return
+    # Joule loss grows with (F_c + m g)^2 + (F_c - m g)^2: the round trip costs more, by c4 T
+    extra = 2 * 1.0 * (0.01 * 20.0 * 9.81 / 0.5) ** 2 * 1.0
+    assert e_up.energy_round_trip - e_flat.energy_round_trip == pytest.approx(extra, rel=1e-9)
+
+
+def test_peaks_of_a_trapezoid_are_at_its_phase_boundaries() -> None:
+    axis = AxisModel(0.01, 1e-3, 20.0, 5.0, 50.0, 0.0, 0.5, 0.5, 1.0)
+    move = get_law("trapezoidal").plan(0.5, 1.0, 0.25, 0.25)
+    v0 = 2 * 0.5 / (2 - 0.5)
+    peaks = motor_peaks(axis, move)
+    assert float(peaks.speed) == pytest.approx(v0 / 0.01, rel=1e-12)
+    expected = 0.01 * (axis.equivalent_inertia * v0 / 0.25 + 5.0 * v0 + 50.0)
+    assert float(peaks.torque) == pytest.approx(expected, rel=1e-9)
+
+
+def test_vectorised_energy_equals_the_scalar_one() -> None:
+    rng = np.random.default_rng(1)
+    viscous = rng.uniform(0.0, 10.0, 50)
+    axis = AxisModel(0.01, 1e-3, 20.0, viscous, 50.0, 0.0, 0.5, 0.5, 1.0)
+    move = get_law("cycloidal").plan(0.5, 1.0, 0.2, 0.3)
+    energies = move_energy(round_trip(axis), move)
+    for k in (0, 17, 49):
+        one = AxisModel(0.01, 1e-3, 20.0, float(viscous[k]), 50.0, 0.0, 0.5, 0.5, 1.0)
+        assert energies[k] == pytest.approx(float(move_energy(round_trip(one), move)), rel=1e-14)

@@ -1,0 +1,132 @@
+"""Every motion law: rest-to-rest, self-consistent kinematics, closed-form integrals."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import quad
+
+from conftest import log_uniform, quadrature_points
+from servo_energy.errors import InputError, ProfileError
+from servo_energy.laws import PROFILES, OptimalLaw, get_law
+from servo_energy.laws.optimal import cost_shape, shape_integrals
+
+pytestmark = pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")  # reference quad noise
+
+
+def _law(name: str, w: float = 3.0):
+    return OptimalLaw(w) if name == "optimal" else get_law(name)
+
+
+@st.composite
+def planned(draw: st.DrawFn):  # type: ignore[no-untyped-def]
+    name = draw(st.sampled_from(PROFILES))
+    law = _law(name, draw(st.one_of(st.just(0.0), log_uniform(1e-4, 300.0))))
+    distance, duration = draw(log_uniform(1e-3, 10.0)), draw(log_uniform(0.05, 30.0))
+    if not law.has_ramp_times:
+        return law.plan(distance, duration)
+    rho1 = draw(st.floats(0.01, 0.98))
+    rho3 = draw(st.floats(0.01, 1.0 - rho1))
+    return law.plan(distance, duration, rho1 * duration, rho3 * duration)
+
+
+def _quad(f, move) -> float:  # type: ignore[no-untyped-def]
+    value, _ = quad(
+        f, 0.0, float(move.duration), points=quadrature_points(move), epsabs=0.0, epsrel=1e-13, limit=800
+    )
+    return float(value)
+
+
+@settings(max_examples=150, deadline=None)
+@given(planned())
+def test_rest_to_rest(move) -> None:  # type: ignore[no-untyped-def]
+    ends = move.at_time(np.array([0.0, float(move.duration)]))
+    assert ends.q[0] == pytest.approx(0.0, abs=1e-12 * move.distance)
+    assert ends.q[1] == pytest.approx(move.distance, rel=1e-12)
+    np.testing.assert_allclose(ends.v, 0.0, atol=1e-12 * move.distance / move.duration)
+
+
+@settings(max_examples=150, deadline=None)
+@given(planned())
+def test_closed_form_integrals_equal_quadrature(move) -> None:  # type: ignore[no-untyped-def]
+    int_v2 = _quad(lambda t: float(move.at_time(t).v) ** 2, move)
+    int_a2 = _quad(lambda t: float(move.at_time(t).a) ** 2, move)
+    assert move.int_v2 == pytest.approx(int_v2, rel=1e-9)
+    assert move.int_a2 == pytest.approx(int_a2, rel=1e-9)
+
+
+@settings(max_examples=80, deadline=None)
+@given(planned(), st.floats(0.0, 1.0))
+def test_position_is_integral_of_velocity_and_velocity_of_acceleration(move, fraction) -> None:  # type: ignore[no-untyped-def]
+    t = fraction * float(move.duration)
+    points = [float(b) for b in move.breakpoints()[1:-1] if 0.0 < float(b) < t]
+    q = quad(lambda s: float(move.at_time(s).v), 0.0, t, points=points or None, epsrel=1e-12, limit=400)[0]
+    v = quad(lambda s: float(move.at_time(s).a), 0.0, t, points=points or None, epsrel=1e-12, limit=400)[0]
+    scale_v = float(move.distance / move.duration)
+    assert float(move.at_time(t).q) == pytest.approx(q, abs=1e-9 * float(move.distance))
+    assert float(move.at_time(t).v) == pytest.approx(v, abs=1e-9 * scale_v)
+
+
+def test_at_rest_outside_the_move() -> None:
+    move = get_law("cycloidal").plan(2.0, 1.5, 0.3, 0.4)
+    kin = move.at_time(np.array([-1.0, 2.0]))
+    np.testing.assert_array_equal(kin.q, [0.0, 2.0])
+    np.testing.assert_array_equal(kin.v, [0.0, 0.0])
+    np.testing.assert_array_equal(kin.a, [0.0, 0.0])
+
+
+def test_published_closed_forms() -> None:
+    """Eq. (7) and the corrected Eq. (8) for t1 != t3, and the polynomial constants."""
+    distance, duration, t1, t3 = 0.25, 1.2, 0.3, 0.45
+    span = 2 * duration - t1 - t3
+    trap = get_law("trapezoidal").plan(distance, duration, t1, t3)
+    assert trap.int_v2 == pytest.approx(4 * distance**2 * (duration - 2 / 3 * (t1 + t3)) / span**2)
+    assert trap.int_a2 == pytest.approx(4 * distance**2 * (t1 + t3) / (span**2 * t1 * t3))
+    cyc = get_law("cycloidal").plan(distance, duration, t1, t3)
+    assert cyc.int_a2 == pytest.approx(distance**2 * (np.pi**2 / (2 * t1) + np.pi**2 / (2 * t3)) / span**2)
+    assert cyc.int_v2 * span**2 / distance**2 == pytest.approx(4 * (duration - t1 - t3) + 1.5 * (t1 + t3))
+    assert get_law("poly345").kv == pytest.approx(10 / 7)  # type: ignore[attr-defined]
+    assert get_law("poly345").ka == pytest.approx(120 / 7)  # type: ignore[attr-defined]
+
+
+@given(st.one_of(st.just(0.0), log_uniform(1e-6, 1e3)))
+def test_optimal_cost_identity(x: float) -> None:
+    """``4 x^2 Iv + Ia = 4 Phi`` ties the two integrals to the minimum cost."""
+    iv, ia = shape_integrals(x)
+    assert 4 * x * x * iv + ia == pytest.approx(4 * cost_shape(x), rel=1e-11)
+
+
+def test_optimal_law_limits() -> None:
+    """w -> 0 is the cubic q = L (3 s^2 - 2 s^3); the branches meet at x = 1."""
+    cubic = OptimalLaw(0.0).plan(1.0, 1.0)
+    s = np.linspace(0.0, 1.0, 11)
+    np.testing.assert_allclose(cubic.at_time(s).q, 3 * s**2 - 2 * s**3, atol=1e-15)
+    assert (cubic.int_v2, cubic.int_a2) == pytest.approx((1.2, 12.0))
+    below, above = (OptimalLaw(2.0 * x).plan(1.0, 1.0) for x in (1.0 - 1e-12, 1.0 + 1e-12))
+    np.testing.assert_allclose(below.at_time(s).v, above.at_time(s).v, rtol=1e-10)
+    np.testing.assert_allclose(below.at_time(s).q, above.at_time(s).q, rtol=1e-10, atol=1e-15)
+
+
+def test_ramp_times_refused_by_fixed_shape_laws() -> None:
+    with pytest.raises(ProfileError, match="poly345.*no ramp time"):
+        get_law("poly345").plan(1.0, 1.0, 0.2)
+    with pytest.raises(ProfileError, match="needs an acceleration time"):
+        get_law("trapezoidal").plan(1.0, 1.0)
+
+
+@pytest.mark.parametrize(
+    ("args", "field"),
+    [
+        ((0.0, 1.0, 0.2), "distance"),
+        ((1.0, -1.0, 0.2), "T"),
+        ((1.0, 1.0, 0.6), "t1 + t3"),
+        ((1.0, float("nan"), 0.2), "T"),
+        ((1.0, 1.0, 0.0), "t1"),
+    ],
+)
+def test_bad_timing_is_refused_naming_the_field(args, field) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(InputError) as error:
+        get_law("trapezoidal").plan(*args)
+    assert error.value.field == field

@@ -1,0 +1,192 @@
+"""Optimisers against brute force on the closed form, vectorised against scalar, constraints."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from conftest import axes, log_uniform
+from servo_energy.coefficients import round_trip
+from servo_energy.energy import motor_peaks, move_energy
+from servo_energy.errors import InputError, ProfileError
+from servo_energy.laws import PROFILES, get_law
+from servo_energy.optimize import optimize
+from servo_energy.plant import AxisModel
+
+AXIS = AxisModel(0.0066, 0.0117, 95.0, 0.161, 305.5, 0.0, 1.15, 0.726, 3.65)
+
+
+def energy_at(axis, law, distance, duration, rho=None):  # type: ignore[no-untyped-def]
+    duration = np.asarray(duration, dtype=float)
+    if law.has_ramp_times:
+        move = law.plan(distance, duration, rho * duration, rho * duration)
+    else:
+        move = law.plan(distance, duration)
+    return move_energy(round_trip(axis), move)
+
+
+@settings(max_examples=60, deadline=None)
+@given(axes(), st.sampled_from(PROFILES), log_uniform(1e-2, 5.0), st.floats(0.05, 0.5))
+def test_duration_optimum_beats_a_dense_grid(axis, name, distance, rho) -> None:  # type: ignore[no-untyped-def]
+    law = get_law(name, round_trip(axis))
+    ratio = rho if law.has_ramp_times else None
+    if round_trip(axis).c4 == 0.0:
+        with pytest.raises(InputError, match="no finite minimum-energy T"):
+            optimize(axis, law, distance, "T", t1_ratio=ratio)
+        return
+    best = optimize(axis, law, distance, "T", t1_ratio=ratio)
+    t_star = float(best.move.duration)
+    grid = t_star * np.geomspace(0.2, 5.0, 4001)
+    energies = energy_at(axis, law, distance, grid, rho)
+    assert float(best.energy_round_trip) <= float(np.min(energies)) * (1 + 1e-12)
+    # stationary: the neighbours cost more
+    for factor in (1 - 1e-4, 1 + 1e-4):
+        assert float(energy_at(axis, law, distance, t_star * factor, rho)) >= float(
+            best.energy_round_trip
+        ) * (1 - 1e-13)
+
+
+@settings(max_examples=60, deadline=None)
+@given(axes(), st.sampled_from(["trapezoidal", "cycloidal"]), log_uniform(1e-2, 5.0), log_uniform(0.1, 20.0))
+def test_ramp_optimum_beats_a_dense_grid(axis, name, distance, duration) -> None:  # type: ignore[no-untyped-def]
+    law = get_law(name)
+    best = optimize(axis, law, distance, "t1", duration=duration)
+    rho_star = float(best.move.t1) / duration
+    grid = np.linspace(1e-4, 0.5, 5001)
+    energies = energy_at(axis, law, distance, np.full_like(grid, duration), grid)
+    assert float(best.energy_round_trip) <= float(np.min(energies)) * (1 + 1e-12)
+    assert 0.0 < rho_star <= 0.5
+
+
+@settings(max_examples=30, deadline=None)
+@given(axes(), st.sampled_from(["trapezoidal", "cycloidal"]), log_uniform(1e-2, 5.0))
+def test_joint_optimum_beats_a_2d_grid_and_asymmetric_is_symmetric(axis, name, distance) -> None:  # type: ignore[no-untyped-def]
+    law = get_law(name)
+    if round_trip(axis).c4 == 0.0:
+        return
+    both = optimize(axis, law, distance, "both")
+    t_star, rho_star = float(both.move.duration), float(both.move.t1) / float(both.move.duration)
+    durations, rhos = np.meshgrid(t_star * np.geomspace(0.3, 3.0, 301), np.linspace(1e-3, 0.5, 300))
+    energies = energy_at(axis, law, distance, durations, rhos)
+    assert float(both.energy_round_trip) <= float(np.min(energies)) * (1 + 1e-12)
+    free = optimize(axis, law, distance, "asymmetric")
+    # unconstrained, t1 = t3 is optimal (the paper's claim, found numerically here)
+    assert float(free.move.t1) == pytest.approx(float(free.move.t3), rel=1e-3)
+    assert float(free.energy_round_trip) == pytest.approx(float(both.energy_round_trip), rel=1e-9)
+    assert 0.0 < rho_star <= 0.5
+
+
+def test_trapezoidal_ramp_optimum_solves_the_papers_cubic() -> None:
+    """Eq. (9): 2 c2 t^3 - T c2 t^2 - 9 c1 t + 3 T c1 = 0 (here for round-trip coefficients)."""
+    c = round_trip(AXIS)
+    best = optimize(AXIS, get_law("trapezoidal"), 0.25, "t1", duration=1.0)
+    t = float(best.move.t1)
+    residual = 2 * c.c2 * t**3 - c.c2 * t**2 - 9 * c.c1 * t + 3 * c.c1
+    assert abs(residual) < 1e-12 * 3 * c.c1
+
+
+def test_vectorised_optimisation_equals_one_at_a_time() -> None:
+    rng = np.random.default_rng(7)
+    n = 64
+    sweep = AxisModel(
+        ratio=rng.uniform(0.003, 0.01, n),
+        motor_inertia=rng.uniform(1e-3, 2e-2, n),
+        load_inertia=rng.uniform(10, 200, n),
+        viscous=rng.uniform(0.0, 50, n),
+        resisting_force=rng.uniform(10, 500, n),
+        gravity_force=0.0,
+        torque_constant=1.0,
+        back_emf_constant=0.8,
+        resistance=rng.uniform(0.5, 5, n),
+    )
+    for name in PROFILES:
+        law = get_law(name, round_trip(sweep))
+        ramp = law.has_ramp_times
+        modes = [("T", {"t1_ratio": 1 / 3 if ramp else None})]
+        if ramp:
+            modes += [("t1", {"duration": 1.0}), ("both", {})]
+        for mode, extra in modes:
+            many = optimize(sweep, law, 0.25, mode, **extra)  # type: ignore[arg-type]
+            for k in (0, 31, 63):
+                one_axis = AxisModel(
+                    **{f: (v if np.ndim(v) == 0 else float(v[k])) for f, v in vars(sweep).items()}
+                )
+                one = optimize(one_axis, get_law(name, round_trip(one_axis)), 0.25, mode, **extra)  # type: ignore[arg-type]
+                durations = np.broadcast_to(many.move.duration, many.move.shape)
+                assert durations[k] == pytest.approx(float(one.move.duration), rel=1e-10)
+                if ramp:
+                    ramps = np.broadcast_to(many.move.t1, many.move.shape)
+                    assert ramps[k] == pytest.approx(float(one.move.t1), rel=1e-10)
+                assert many.energy_round_trip[k] == pytest.approx(float(one.energy_round_trip), rel=1e-12)
+
+
+def _limited(max_speed=None, max_torque=None, gravity=0.0) -> AxisModel:  # type: ignore[no-untyped-def]
+    return AxisModel(0.0066, 0.0117, 95.0, 0.161, 305.5, gravity, 1.15, 0.726, 3.65, max_speed, max_torque)
+
+
+@pytest.mark.parametrize("name", ["trapezoidal", "cycloidal", "poly345", "optimal"])
+def test_speed_limit_moves_the_optimum_to_the_boundary(name: str) -> None:
+    free = optimize(
+        _limited(),
+        get_law(name, round_trip(_limited())),
+        1.0,
+        "T",
+        t1_ratio=1 / 3 if name in ("trapezoidal", "cycloidal") else None,
+    )
+    peak = float(motor_peaks(_limited(), free.move).speed)
+    axis = _limited(max_speed=0.6 * peak)
+    law = get_law(name, round_trip(axis))
+    best = optimize(axis, law, 1.0, "T", t1_ratio=1 / 3 if law.has_ramp_times else None)
+    assert bool(best.constraint_active) and bool(best.feasible)
+    assert float(motor_peaks(axis, best.move).speed) == pytest.approx(0.6 * peak, rel=1e-6)
+    assert float(best.move.duration) > float(free.move.duration)
+
+
+def test_torque_limit_on_the_ramp_time_and_both() -> None:
+    """At T = 1 s the peak torque is 4.70 N m at t1/T = 1/3 and 4.40 N m at best (t1/T = 1/2)."""
+    limit = 4.5
+    axis = _limited(max_torque=limit)
+    law = get_law("trapezoidal")
+    free = optimize(axis, law, 0.25, "t1", duration=1.0, constrained=False)
+    assert float(motor_peaks(axis, free.move).torque) > limit
+    best = optimize(axis, law, 0.25, "t1", duration=1.0)
+    assert bool(best.feasible) and bool(best.constraint_active)
+    assert float(motor_peaks(axis, best.move).torque) == pytest.approx(limit, rel=1e-4)
+    assert best.energy_round_trip > free.energy_round_trip
+    grid = np.linspace(0.01, 0.5, 2000)
+    moves = law.plan(0.25, 1.0, grid, grid)
+    feasible = motor_peaks(axis, moves).torque <= limit
+    energies = move_energy(round_trip(axis), moves)
+    assert float(best.energy_round_trip) <= float(np.min(energies[feasible])) * (1 + 1e-9)
+    # T and t1 free under the same limit: feasible, never worse than the fixed-T answer
+    joint = optimize(axis, law, 0.25, "both")
+    assert bool(joint.feasible)
+    assert joint.energy_round_trip <= best.energy_round_trip
+
+
+def test_asymmetric_pays_off_under_a_torque_limit_with_gravity() -> None:
+    """Lifting: the accel phase needs more torque than the decel, so t1 > t3 is cheaper."""
+    axis = _limited(max_torque=4.5, gravity=95.0 * 9.81 * np.sin(0.3))
+    law = get_law("trapezoidal")
+    symmetric = optimize(axis, law, 0.25, "both")
+    free = optimize(axis, law, 0.25, "asymmetric")
+    assert bool(symmetric.feasible) and bool(free.feasible)
+    assert float(free.move.t1) > float(free.move.t3)
+    assert float(free.energy_round_trip) < float(symmetric.energy_round_trip)
+
+
+def test_unreachable_limit_is_reported_infeasible() -> None:
+    axis = _limited(max_torque=1.0)  # below Kr * f_s = 2.03 N m: no move can be done
+    best = optimize(axis, get_law("trapezoidal"), 0.25, "T", t1_ratio=1 / 3)
+    assert not bool(best.feasible)
+
+
+def test_refusals_name_the_field() -> None:
+    with pytest.raises(ProfileError, match="poly4567"):
+        optimize(AXIS, get_law("poly4567"), 0.25, "t1", duration=1.0)
+    with pytest.raises(InputError, match="t1_ratio"):
+        optimize(AXIS, get_law("trapezoidal"), 0.25, "T", t1_ratio=0.7)
+    with pytest.raises(InputError, match="T"):
+        optimize(AXIS, get_law("trapezoidal"), 0.25, "t1")

@@ -1,0 +1,101 @@
+"""Plant records: the shipped files load; every malformed file fails in one clear line."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from conftest import PLANTS
+from servo_energy.errors import PlantRecordError
+from servo_energy.plant_record import load_plant
+
+GOOD = """
+name = "test axis"
+source = "made up"
+[motor]
+inertia = 1e-3
+torque_constant = 0.5
+back_emf_constant = 0.5
+resistance = 1.0
+[transmission]
+kind = "belt"
+ratio = 0.01
+[load]
+mass = 10.0
+incline = 0.5
+[friction]
+coulomb = 5.0
+viscous = 1.0
+"""
+
+
+def write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "plant.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("name", ["cartesian_axis", "servo_bench_direct", "servo_bench_planetary"])
+def test_shipped_records_load(name: str) -> None:
+    plant = load_plant(PLANTS / f"{name}.toml")
+    assert plant.name and plant.source
+    assert plant.axis().equivalent_inertia > 0.0
+
+
+def test_cartesian_axis_matches_table_1() -> None:
+    plant = load_plant(PLANTS / "cartesian_axis.toml")
+    assert plant.transmission.ratio == pytest.approx(0.250 / (6 * 2 * math.pi), rel=1e-15)
+    assert (plant.motor.inertia, plant.load.mass_or_inertia, plant.friction.coulomb) == (1.17e-2, 95.0, 305.5)
+    assert plant.motor.max_speed == pytest.approx(3000 * 2 * math.pi / 60)
+    assert plant.gravity_force == 0.0
+
+
+def test_gravity_on_an_incline(tmp_path: Path) -> None:
+    plant = load_plant(write(tmp_path, GOOD))
+    assert plant.gravity_force == pytest.approx(10.0 * 9.80665 * math.sin(0.5))
+    assert plant.axis().constant_force(-1) == pytest.approx(5.0 - plant.gravity_force)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "field", "value"),
+    [
+        ("inertia = 1e-3", "inertia = -1e-3", "motor.inertia", "-0.001"),
+        ("resistance = 1.0", "resistance = 0", "motor.resistance", "0"),
+        ("ratio = 0.01", 'ratio = "fast"', "transmission.ratio", "'fast'"),
+        ("coulomb = 5.0", "coulomb = -5.0", "friction.coulomb", "-5.0"),
+        ("viscous = 1.0", "viscous = 1.0\ndamping = 2.0", "friction.damping", "2.0"),
+        ('kind = "belt"', 'kind = "chain"', "transmission.kind", "'chain'"),
+        ("mass = 10.0", "inertia = 10.0", "load.inertia", "10.0"),
+        ("torque_constant = 0.5\n", "", "motor.torque_constant", "None"),
+        ("inertia = 1e-3", "inertia = true", "motor.inertia", "True"),
+        ('name = "test axis"', 'name = "test axis"\ncolour = "red"', "colour", "'red'"),
+        ("[friction]\ncoulomb = 5.0\nviscous = 1.0\n", "", "[friction]", "None"),
+        ("inertia = 1e-3", "inertia = nan", "motor.inertia", "nan"),
+    ],
+)
+def test_malformed_record_names_file_key_and_value(
+    tmp_path: Path, old: str, new: str, field: str, value: str
+) -> None:
+    assert old in GOOD
+    path = write(tmp_path, GOOD.replace(old, new, 1))
+    with pytest.raises(PlantRecordError) as error:
+        load_plant(path)
+    message = str(error.value)
+    assert "\n" not in message
+    assert message.startswith(str(path))
+    assert f"{field} = {value}" in message
+
+
+def test_missing_and_broken_files(tmp_path: Path) -> None:
+    with pytest.raises(PlantRecordError, match="cannot be read"):
+        load_plant(tmp_path / "absent.toml")
+    with pytest.raises(PlantRecordError, match="not valid TOML"):
+        load_plant(write(tmp_path, "name = "))
+
+
+def test_gear_refuses_incline(tmp_path: Path) -> None:
+    text = GOOD.replace('kind = "belt"', 'kind = "gear"').replace("mass = 10.0", "inertia = 0.1")
+    with pytest.raises(PlantRecordError, match="load.incline = 0.5: belt only"):
+        load_plant(write(tmp_path, text))

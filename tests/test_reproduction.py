@@ -1,0 +1,49 @@
+"""The paper's Table 2 reproduced; Table 4 under the documented reading."""
+
+from __future__ import annotations
+
+import pytest
+
+from servo_energy.reproduction import reproduce
+
+ROWS = {(r.published.table, r.published.plant, r.published.profile, r.published.test): r for r in reproduce()}
+
+
+@pytest.mark.parametrize(
+    ("profile", "test", "location", "digits", "energy"),
+    [
+        ("trapezoidal", "T", 1.37, 2, 137.9),
+        ("trapezoidal", "t1", 0.333, 3, 145.9),
+        ("cycloidal", "T", 1.45, 2, 140.1),
+        ("cycloidal", "t1", 0.333, 3, 152.2),
+    ],
+)
+def test_table_2(profile: str, test: str, location: float, digits: int, energy: float) -> None:
+    row = ROWS[(2, "cartesian_axis.toml", profile, test)]
+    assert round(row.location, digits) == location
+    assert abs(row.energy - energy) <= 0.2
+    if test == "T":  # Test T energies agree to the printed digit
+        assert round(row.energy, 1) == energy
+
+
+def test_table_2_trapezoidal_test_t_is_exact() -> None:
+    row = ROWS[(2, "cartesian_axis.toml", "trapezoidal", "T")]
+    assert row.location == pytest.approx(1.3713682, abs=1e-6)
+    assert row.energy == pytest.approx(2 * 68.935105, abs=1e-5)  # round trip = 2 x one way
+
+
+def test_table_4_optimum_locations_under_our_reading() -> None:
+    """R = 0.26/sqrt(2) puts both Test T optima at the paper's T (8.25 s; 23.3 s within 1.3%)."""
+    direct = ROWS[(4, "servo_bench_direct.toml", "trapezoidal", "T")]
+    planetary = ROWS[(4, "servo_bench_planetary.toml", "trapezoidal", "T")]
+    assert round(direct.location, 2) == 8.25
+    assert planetary.location == pytest.approx(23.3, rel=0.015)
+    # energies: ours are below the paper's by 4-7 %; see docs/reproduction.md
+    assert -8.0 < direct.energy_deviation_percent < -5.0
+    assert -5.0 < planetary.energy_deviation_percent < -3.0
+
+
+def test_table_4_case_2_test_t1_entry_is_impossible() -> None:
+    row = ROWS[(4, "servo_bench_planetary.toml", "trapezoidal", "t1")]
+    brake_work = 10.0 * 100 * 3.141592653589793 / 3  # N m * load rad, J
+    assert row.published.energy < brake_work < row.energy
