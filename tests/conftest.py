@@ -2,14 +2,21 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
+from hypothesis import settings
 from hypothesis import strategies as st
 
 from servo_energy.coefficients import round_trip
 from servo_energy.laws import PROFILES, OptimalLaw, get_law
 from servo_energy.plant import AxisModel
+
+# CI runs one fixed, reproducible set of examples; local runs explore new ones each time.
+settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 ROOT = Path(__file__).resolve().parents[1]
 PLANTS = ROOT / "plants"

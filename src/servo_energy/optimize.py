@@ -301,11 +301,10 @@ def _asymmetric(
         options={"ftol": 1e-14, "maxiter": 500},
     )
     duration, r1, r3 = timing(result.x)
-    if not limits:
-        return law.plan(distance, duration, r1 * duration, r3 * duration)
-    # the sampled torque peak is not smooth: make SLSQP's answer feasible by growing T
-    duration = float(_feasible_duration(axis, law, distance, duration, r1, r3))
+    if limits:  # the sampled torque peak is not smooth: make SLSQP's answer feasible by growing T
+        duration = float(_feasible_duration(axis, law, distance, duration, r1, r3))
     found = law.plan(distance, duration, r1 * duration, r3 * duration)
+    # SLSQP stops within its tolerance: never return worse than the symmetric start
     return min((found, start), key=lambda move: float(move_energy(coefficients, move)))
 
 
