@@ -23,7 +23,6 @@ from dataclasses import dataclass
 from typing import Literal, TypeVar
 
 import numpy as np
-from scipy import optimize as scipy_optimize
 
 from ._types import FloatArray, Real
 from .coefficients import EnergyCoefficients, move_coefficients, round_trip
@@ -271,6 +270,8 @@ def _asymmetric(
             distance,
             lambda i, c, a, d: _asymmetric(c, a, law, d, limits=limits),
         )
+    from scipy import optimize as scipy_optimize  # only here: FMU hosts need numpy alone
+
     start = _plan(law, distance, *_joint_start(coefficients, law, distance))
     if limits:
         start = _constrained(axis, coefficients, law, distance, "both", start)
@@ -414,6 +415,8 @@ def _feasible_ramp_move(
 
     def energy(rho: float) -> float:
         return float(move_energy(coefficients, _plan(law, distance, timing(rho), rho)))
+
+    from scipy import optimize as scipy_optimize  # only here: FMU hosts need numpy alone
 
     energies = np.array([energy(r) for r in grid])
     k = int(np.argmin(energies))

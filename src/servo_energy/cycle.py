@@ -1,0 +1,144 @@
+"""A motion cycle: forward move, dwell, return move, dwell, repeated (the paper's round trips).
+
+``plan_cycle`` picks the timing (as given, or the minimum-energy T, t1 = t3, or
+both, by the closed form) and returns a :class:`Cycle` whose ``at_time(t)``
+gives the references.  With ``P = 2 (T + dwell)`` and ``tau = t mod P``::
+
+    tau < T:                 q = q*(tau),                  forward
+    T <= tau < T + d:        q = L,                        dwell
+    T + d <= tau < 2T + d:   q = L - q*(tau - T - d),      return (v, a mirrored)
+    otherwise:               q = 0,                        dwell
+
+After ``round_trips`` periods the axis rests at 0 and the cycle is finished.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+from .coefficients import round_trip
+from .energy import move_energy
+from .errors import InputError
+from .laws import Move, get_law
+from .optimize import optimize
+from .plant import AxisModel
+
+__all__ = ["Cycle", "CycleSettings", "Timing", "plan_cycle"]
+
+Timing = Literal["given", "T", "t1", "both"]
+TIMINGS: tuple[Timing, ...] = ("given", "T", "t1", "both")
+
+
+@dataclass(frozen=True)
+class CycleSettings:
+    """What to move, and how the timing is chosen.
+
+    Parameters
+    ----------
+    profile : str        motion law (see :data:`servo_energy.laws.PROFILES`)
+    distance : float     L, m or rad
+    duration : float     T, s (used by timing "given" and "t1")
+    t1 : float           acceleration time, s (timing "given", ramp laws)
+    t3 : float           deceleration time, s (timing "given"; 0: as t1)
+    timing : Timing      "given", or optimise "T" (t1 = t3 = t1_ratio T), "t1" (at T), "both"
+    t1_ratio : float     t1/T for timing "T"
+    dwell : float        rest after each move, s
+    round_trips : int    number of round trips (>= 1)
+    """
+
+    profile: str
+    distance: float
+    duration: float = 1.0
+    t1: float = 0.0
+    t3: float = 0.0
+    timing: Timing = "given"
+    t1_ratio: float = 1.0 / 3.0
+    dwell: float = 0.0
+    round_trips: int = 1
+
+
+@dataclass(frozen=True)
+class Cycle:
+    """A planned cycle; times in s, positions in the load unit."""
+
+    move: Move
+    dwell: float
+    round_trips: int
+    energy_round_trip: float
+
+    @property
+    def period(self) -> float:
+        """One round trip with its dwells, ``2 (T + dwell)``, s."""
+        return 2.0 * (float(self.move.duration) + self.dwell)
+
+    @property
+    def duration(self) -> float:
+        """The whole cycle, s."""
+        return self.round_trips * self.period
+
+    def at_time(self, t: float) -> tuple[float, float, float, bool]:
+        """``(q_ref, v_ref, a_ref, finished)`` at time ``t`` (s)."""
+        if t >= self.duration:
+            return 0.0, 0.0, 0.0, True
+        duration = float(self.move.duration)
+        tau = t - math.floor(t / self.period) * self.period
+        if tau < duration:
+            kin = self.move.at_time(tau)
+            return float(kin.q), float(kin.v), float(kin.a), False
+        if tau < duration + self.dwell:
+            return float(self.move.distance), 0.0, 0.0, False
+        back = tau - duration - self.dwell
+        if back < duration:
+            kin = self.move.at_time(back)
+            return float(self.move.distance) - float(kin.q), -float(kin.v), -float(kin.a), False
+        return 0.0, 0.0, 0.0, False
+
+
+def plan_cycle(settings: CycleSettings, axis: AxisModel) -> Cycle:
+    """Plan the cycle on ``axis`` (whose coefficients the optimising timings use).
+
+    The optimising timings are the closed-form, unconstrained optimum of the
+    round-trip energy, as in the paper.
+
+    Raises
+    ------
+    InputError
+        An unknown profile or timing, or a timing the law cannot have.
+    """
+    if settings.timing not in TIMINGS:
+        raise InputError("timing", settings.timing, f"must be one of {', '.join(TIMINGS)}")
+    if settings.round_trips < 1:
+        raise InputError("round_trips", settings.round_trips, "must be >= 1")
+    if not (math.isfinite(settings.dwell) and settings.dwell >= 0.0):
+        raise InputError("dwell", settings.dwell, "must be >= 0 s")
+    coefficients = round_trip(axis)
+    law = get_law(settings.profile, coefficients)
+    ramp = law.has_ramp_times
+    if settings.timing == "given":
+        t1 = settings.t1 if ramp else None
+        t3 = (settings.t3 or settings.t1) if ramp else None
+        move = law.plan(settings.distance, settings.duration, t1, t3)
+    else:
+        best = optimize(
+            axis,
+            law,
+            settings.distance,
+            settings.timing,
+            t1_ratio=settings.t1_ratio if ramp and settings.timing == "T" else None,
+            duration=settings.duration if settings.timing == "t1" else None,
+            constrained=False,
+        )
+        move = _scalar(best.move)
+    energy = float(move_energy(coefficients, move))
+    return Cycle(move=move, dwell=settings.dwell, round_trips=settings.round_trips, energy_round_trip=energy)
+
+
+def _scalar(move: Move) -> Move:
+    """The move with plain-float fields (optimisers return 0-d arrays)."""
+
+    def number(value: object) -> float | None:
+        return None if value is None else float(value)  # type: ignore[arg-type]
+
+    return Move(move.law, float(move.distance), float(move.duration), number(move.t1), number(move.t3))

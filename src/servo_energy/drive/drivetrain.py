@@ -1,0 +1,417 @@
+"""The servo drivetrain: motor, transmission, load, friction, brake motor, inverters, DC bus, drive.
+
+Connections (motor shaft, motor-side quantities)::
+
+    grid -> rectifier -> DC bus (C, chopper) -> inverter -> winding -> rotor + load -> friction,
+                             ^----------------- inverter <- brake motor (generating) <-- brake, gravity
+
+Integration: each sub-step ``h`` (the inner loops' period) solves the implicit
+midpoint rule for winding and rotor together::
+
+    L (i1 - i0) = h (u - R im - Ke wm)                        im = (i0 + i1)/2
+    J (w1 - w0) = h (Kt im - b wm - tau_c - tau_g)            wm = (w0 + w1)/2,  theta1 = theta0 + h wm
+
+with ``tau_c`` the sticking Coulomb + brake torque (Karnopp: the shaft stops
+within a step instead of reversing, and stays stuck while the drive's torque
+is below breakaway), and the bus ``C (V1 - V0) = h (i_rect(Vm) - P_dc / Vm - s Vm / R_ch)``
+solved by Newton.  Multiplying each equation by its midpoint flow gives the
+energy terms, which therefore close to rounding::
+
+    int u i = Joule + d(L i^2/2) + conversion + d(J w^2/2) + friction + brake + potential
+    grid    = rectifier + chopper + inverters + int u i - brake generation + d(C V^2/2)
+
+``conversion = int (Ke - Kt) w i`` is non-zero only for DC equivalents with Kt != Ke.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+
+from ..errors import InputError
+from ..plant import GRAVITY, AxisModel
+from .components import BrakeMotor, CascadeDrive, DcBus, Inverter, LoadFriction, MotorWinding
+from .parameters import PARAMETERS
+
+__all__ = ["Drivetrain", "DrivetrainParameters", "EnergyAccount", "State"]
+
+
+@dataclass
+class EnergyAccount:
+    """Energies since the start, J.  Flows are integrals; stored energies are levels."""
+
+    electrical: float = 0.0  # int u i dt at the motor terminals
+    joule: float = 0.0  # int R i^2 dt
+    conversion: float = 0.0  # int (Ke - Kt) w i dt
+    friction: float = 0.0  # Coulomb + viscous
+    brake: float = 0.0  # mechanical work absorbed by the brake motor
+    potential: float = 0.0  # work against gravity
+    brake_generated: float = 0.0  # brake motor's electrical output (after its Joule loss)
+    brake_joule: float = 0.0
+    grid: float = 0.0  # int V_s i_rect dt
+    rectifier: float = 0.0  # rectifier / supply loss
+    chopper: float = 0.0
+    inverter: float = 0.0  # both inverters' losses
+
+
+@dataclass
+class State:
+    """Everything that evolves (for FMU get/set state): SI units."""
+
+    current: float = 0.0  # A
+    speed: float = 0.0  # rad/s, motor
+    angle: float = 0.0  # rad, motor
+    bus_voltage: float = 0.0  # V
+    chopper_closed: bool = False
+    speed_integral: float = 0.0  # rad
+    current_integral: float = 0.0  # A s
+    voltage: float = 0.0  # V, last applied
+    motor_power: float = 0.0  # W, mean over the last step
+    brake_power: float = 0.0  # W, generated, mean over the last step
+    grid_power: float = 0.0  # W, mean over the last step
+    chopper_power: float = 0.0  # W, mean over the last step
+    q_ref: float = 0.0  # load unit, the reference at the start of the step
+    v_ref: float = 0.0  # load unit/s
+    a_ref: float = 0.0  # load unit/s^2
+
+
+@dataclass(frozen=True)
+class DrivetrainParameters:
+    """Validated parameters (see :data:`~servo_energy.drive.parameters.PARAMETERS`)."""
+
+    kind: str
+    values: Mapping[str, float]
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("belt", "gear"):
+            raise InputError("transmission.kind", self.kind, 'must be "belt" or "gear"')
+        known = {p.name for p in PARAMETERS}
+        for name, value in self.values.items():
+            if name not in known:
+                raise InputError(name, value, "unknown parameter")
+        for p in PARAMETERS:
+            value = float(self.values.get(p.name, p.default))
+            ok = math.isfinite(value) and (
+                p.bound == "any" or value > 0.0 or (p.bound == "non_negative" and value == 0.0)
+            )
+            if not ok:
+                rule = "> 0" if p.bound == "positive" else ">= 0"
+                raise InputError(p.name, value, f"must be a finite number {rule} ({p.unit})")
+        load_key = "load.mass" if self.kind == "belt" else "load.inertia"
+        other = "load.inertia" if self.kind == "belt" else "load.mass"
+        if self.get(other) != 0.0:
+            raise InputError(other, self.get(other), f"not used with a {self.kind}: set {load_key}")
+        if self.kind == "gear" and self.get("load.incline") != 0.0:
+            raise InputError("load.incline", self.get("load.incline"), "belt only")
+
+    def get(self, name: str) -> float:
+        """The value of ``name`` or its default."""
+        default = next(p.default for p in PARAMETERS if p.name == name)
+        return float(self.values.get(name, default))
+
+    def axis(self) -> AxisModel:
+        """The load-side axis model of these parameters (for the closed form)."""
+        get = self.get
+        belt = self.kind == "belt"
+        load = get("load.mass") if belt else get("load.inertia")
+        return AxisModel(
+            ratio=get("transmission.ratio"),
+            motor_inertia=get("motor.inertia"),
+            load_inertia=load,
+            viscous=get("friction.viscous"),
+            resisting_force=get("friction.coulomb") + get("brake.torque"),
+            gravity_force=load * GRAVITY * math.sin(get("load.incline")) if belt else 0.0,
+            torque_constant=get("motor.torque_constant"),
+            back_emf_constant=get("motor.back_emf_constant"),
+            resistance=get("motor.resistance"),
+            max_speed=get("motor.max_speed") or None,
+            max_torque=get("motor.max_torque") or None,
+        )
+
+
+class Drivetrain:
+    """The composed plant; :meth:`step` advances it one communication step."""
+
+    def __init__(self, parameters: DrivetrainParameters) -> None:
+        get = parameters.get
+        self.kind = parameters.kind
+        ratio = get("transmission.ratio")
+        self.ratio = ratio
+        self.winding = MotorWinding(
+            resistance=get("motor.resistance"),
+            inductance=get("motor.inductance") or 1e-3 * get("motor.resistance"),
+            torque_constant=get("motor.torque_constant"),
+            back_emf_constant=get("motor.back_emf_constant"),
+        )
+        load = get("load.mass") if self.kind == "belt" else get("load.inertia")
+        self.inertia = get("motor.inertia") + load * ratio**2  # kg m^2 at the motor
+        gravity = load * GRAVITY * math.sin(get("load.incline")) if self.kind == "belt" else 0.0
+        self.friction = LoadFriction(
+            coulomb=get("friction.coulomb") * ratio,
+            brake=get("brake.torque") * ratio,
+            viscous=get("friction.viscous") * ratio**2,
+            gravity=gravity * ratio,
+        )
+        self.brake_motor = BrakeMotor(
+            torque_constant=get("brake.torque_constant") or self.winding.torque_constant,
+            resistance=get("brake.resistance") or self.winding.resistance,
+            ratio=ratio,
+        )
+        kt = self.winding.torque_constant
+        current_limit = get("drive.current_limit") or (get("motor.max_torque") / kt) or math.inf
+        self.drive = CascadeDrive(
+            position_gain=get("drive.position_gain"),
+            speed_bandwidth=get("drive.speed_bandwidth"),
+            current_bandwidth=get("drive.current_bandwidth"),
+            current_limit=current_limit,
+            max_speed=get("motor.max_speed") or math.inf,
+            position_window=get("drive.position_window"),
+        )
+        self.inverter = Inverter(get("drive.inverter_efficiency"))
+        self.bus = DcBus(
+            capacitance=get("dc_bus.capacitance"),
+            supply_voltage=get("dc_bus.supply_voltage"),
+            supply_resistance=get("dc_bus.supply_resistance"),
+            chopper_on=get("dc_bus.chopper_on"),
+            chopper_off=get("dc_bus.chopper_off"),
+            chopper_resistance=get("dc_bus.chopper_resistance"),
+        )
+        self.substep = get("drive.substep")
+        # the inner loops run once per sub-step: beyond these the discrete loops go unstable
+        if self.drive.current_bandwidth * self.substep > 1.0:
+            raise InputError(
+                "drive.current_bandwidth",
+                self.drive.current_bandwidth,
+                f"too high for drive.substep = {self.substep} s (need bandwidth x substep <= 1)",
+            )
+        if self.winding.resistance / self.winding.inductance * self.substep > 1.0:
+            raise InputError(
+                "motor.inductance",
+                self.winding.inductance,
+                f"electrical time constant L/R below drive.substep = {self.substep} s",
+            )
+        self.state = State(bus_voltage=self.bus.supply_voltage)
+        self.energy = EnergyAccount()
+
+    # -- derived outputs ---------------------------------------------------------------
+    @property
+    def position(self) -> float:
+        """Load position q = Kr theta (m or rad)."""
+        return self.ratio * self.state.angle
+
+    @property
+    def velocity(self) -> float:
+        """Load velocity (m/s or rad/s)."""
+        return self.ratio * self.state.speed
+
+    @property
+    def kinetic_energy(self) -> float:
+        """``J w^2 / 2``, J."""
+        return 0.5 * self.inertia * self.state.speed**2
+
+    @property
+    def magnetic_energy(self) -> float:
+        """``L i^2 / 2``, J."""
+        return 0.5 * self.winding.inductance * self.state.current**2
+
+    @property
+    def capacitor_energy(self) -> float:
+        """``C V^2 / 2``, J."""
+        return 0.5 * self.bus.capacitance * self.state.bus_voltage**2
+
+    def outputs(self) -> dict[str, float]:
+        """The plant's outputs, keyed as the FMU's output variables (SI)."""
+        s, e = self.state, self.energy
+        stored = self.kinetic_energy + self.magnetic_energy
+        dissipated = e.joule + e.conversion + e.friction + e.brake + e.potential
+        return {
+            "q": self.position,
+            "v": self.velocity,
+            "motor_speed": s.speed,
+            "motor_current": s.current,
+            "motor_voltage": s.voltage,
+            "motor_power": s.motor_power,
+            "brake_power": s.brake_power,
+            "dc_bus_voltage": s.bus_voltage,
+            "grid_power": s.grid_power,
+            "chopper_power": s.chopper_power,
+            "energy_electrical": e.electrical,
+            "energy_joule": e.joule,
+            "energy_conversion": e.conversion,
+            "energy_friction": e.friction,
+            "energy_brake": e.brake,
+            "energy_potential": e.potential,
+            "energy_kinetic": self.kinetic_energy,
+            "energy_magnetic": self.magnetic_energy,
+            "energy_brake_generated": e.brake_generated,
+            "energy_grid": e.grid,
+            "energy_chopper": e.chopper,
+            "energy_inverter": e.inverter,
+            "energy_rectifier": e.rectifier,
+            "energy_capacitor": self.capacitor_energy,
+            "energy_balance_residual": e.electrical - dissipated - stored,
+        }
+
+    # -- FMU state ------------------------------------------------------------------------
+    def snapshot(self) -> dict[str, dict[str, float | bool]]:
+        """The whole evolving state, JSON-ready."""
+        return {"state": asdict(self.state), "energy": asdict(self.energy)}
+
+    def restore(self, snapshot: Mapping[str, Mapping[str, float | bool]]) -> None:
+        """Undo to a :meth:`snapshot`."""
+        self.state = State(**snapshot["state"])  # type: ignore[arg-type]
+        self.energy = EnergyAccount(**snapshot["energy"])
+
+    # -- dynamics ---------------------------------------------------------------------------
+    def start(self, q_ref: float, v_ref: float, a_ref: float) -> None:
+        """Take the references at the start time (the first step interpolates from them)."""
+        self.state.q_ref, self.state.v_ref, self.state.a_ref = q_ref, v_ref, a_ref
+
+    def step(self, step: float, q_ref: float, v_ref: float, a_ref: float) -> None:
+        """Advance ``step`` seconds towards the load references at the step's end.
+
+        Fine interpolation, as drives do between position-loop samples: the speed
+        command ramps from the previous reference speed to ``v_ref`` across the
+        step; the feed-forward acceleration is ``(v_ref - v_prev) / step`` (the exact
+        mean of a jump inside the step).  ``a_ref`` decides the standstill: the
+        drive is in position when both references speeds and accelerations are 0.
+        """
+        count = max(1, round(step / self.substep))
+        h = step / count
+        s, e, w, bus = self.state, self.energy, self.winding, self.bus
+        fr, drive, kr = self.friction, self.drive, self.ratio
+        r, ind, kt, ke, jm, b = (
+            w.resistance,
+            w.inductance,
+            w.torque_constant,
+            w.back_emf_constant,
+            self.inertia,
+            fr.viscous,
+        )
+        # position loop at the communication rate, on the reference at the step's start
+        error = s.q_ref - kr * s.angle
+        at_rest = v_ref == 0.0 and a_ref == 0.0 and s.v_ref == 0.0 and s.a_ref == 0.0
+        holding = at_rest and abs(q_ref - kr * s.angle) <= drive.position_window
+        mean_acceleration = (v_ref - s.v_ref) / step
+        v_start = s.v_ref
+        s.q_ref, s.v_ref, s.a_ref = q_ref, v_ref, a_ref
+        if holding:
+            s.speed_integral = 0.0  # in position: hold with the feed-forward, do not hunt
+        kp_w, ki_w = jm * drive.speed_bandwidth, drive.speed_bandwidth / 4.0
+        kp_i, ki_i = ind * drive.current_bandwidth, r / ind
+        # midpoint system matrix: [[a11, a12], [a21, a22]] (i1, w1)
+        a11, a12 = ind / h + 0.5 * r, 0.5 * ke
+        a21, a22 = -0.5 * kt, jm / h + 0.5 * b
+        det = a11 * a22 - a12 * a21
+        powers = [0.0, 0.0, 0.0, 0.0]  # motor, brake generation, grid, chopper (energy over the step)
+        for k in range(count):
+            i0, w0 = s.current, s.speed
+            v_cmd = v_start + mean_acceleration * (k + 0.5) * h
+            direction = (v_cmd > 0.0) - (v_cmd < 0.0)
+            tau_ff = jm * mean_acceleration / kr + b * v_cmd / kr + fr.breakaway * direction + fr.gravity
+            if holding:
+                w_star = 0.0
+            else:
+                w_star = max(
+                    -drive.max_speed, min(drive.max_speed, (v_cmd + drive.position_gain * error) / kr)
+                )
+            # speed PI -> current command
+            e_w = w_star - w0
+            i_cmd = (tau_ff + kp_w * (e_w + ki_w * (s.speed_integral + e_w * h))) / kt
+            if abs(i_cmd) < drive.current_limit:
+                s.speed_integral += e_w * h
+            else:
+                i_cmd = math.copysign(drive.current_limit, i_cmd)
+            # current PI -> voltage, limited by the bus
+            e_i = i_cmd - i0
+            u = r * i_cmd + ke * w0 + kp_i * (e_i + ki_i * (s.current_integral + e_i * h))
+            if abs(u) < s.bus_voltage:
+                s.current_integral += e_i * h
+            else:
+                u = math.copysign(s.bus_voltage, u)
+            r1 = (ind / h - 0.5 * r) * i0 - 0.5 * ke * w0 + u
+            r2 = 0.5 * kt * i0 + (jm / h - 0.5 * b) * w0 - fr.gravity
+            i1, w1, tau_c = self._solve(a11, a12, a21, a22, det, r1, r2, w0)
+            im, wm = 0.5 * (i0 + i1), 0.5 * (w0 + w1)
+            s.current, s.speed, s.angle = i1, w1, s.angle + h * wm
+            # motor-side energy terms (exact for the midpoint rule)
+            brake_torque = tau_c * fr.brake_share
+            e.electrical += h * u * im
+            e.joule += h * r * im * im
+            e.conversion += h * (ke - kt) * wm * im
+            e.friction += h * (b * wm * wm + (tau_c - brake_torque) * wm)
+            e.brake += h * brake_torque * wm
+            e.potential += h * fr.gravity * wm
+            i_brake = self.brake_motor.current(brake_torque)
+            brake_joule = self.brake_motor.resistance * i_brake * i_brake
+            generated = brake_torque * wm - brake_joule
+            e.brake_generated += h * generated
+            e.brake_joule += h * brake_joule
+            # shared DC bus
+            motor_ac = u * im
+            load = self.inverter.dc_power(motor_ac) + self.inverter.dc_power(-generated)
+            v_mid, grid, chop = self._bus_step(h, load)
+            e.inverter += h * (load - motor_ac + generated)
+            e.grid += h * grid
+            e.rectifier += h * (grid - v_mid * bus.rectifier_current(v_mid))
+            e.chopper += h * chop
+            powers[0] += h * motor_ac
+            powers[1] += h * generated
+            powers[2] += h * grid
+            powers[3] += h * chop
+            s.voltage = u
+        s.motor_power, s.brake_power, s.grid_power, s.chopper_power = (p / step for p in powers)
+
+    def _solve(
+        self, a11: float, a12: float, a21: float, a22: float, det: float, r1: float, r2: float, w0: float
+    ) -> tuple[float, float, float]:
+        """``(i1, w1, tau_c)``: the midpoint step with sticking Coulomb + brake torque ``tau_c``."""
+        breakaway = self.friction.breakaway
+
+        def moving(sign: float) -> tuple[float, float]:
+            rhs2 = r2 - sign * breakaway
+            return (r1 * a22 - a12 * rhs2) / det, (a11 * rhs2 - a21 * r1) / det
+
+        def stopped() -> tuple[float, float, float]:
+            i1 = r1 / a11  # w1 = 0
+            return i1, 0.0, r2 - a21 * i1  # the torque that holds it
+
+        if w0 != 0.0:
+            sign = 1.0 if w0 > 0.0 else -1.0
+            i1, w1 = moving(sign)
+            if w1 * sign >= 0.0:
+                return i1, w1, sign * breakaway
+            return stopped()  # it would reverse within the step: it stops, friction did less
+        i1, w1, needed = stopped()
+        if abs(needed) <= breakaway:
+            return i1, w1, needed
+        sign = 1.0 if needed > 0.0 else -1.0
+        i1, w1 = moving(sign)
+        return i1, w1, sign * breakaway
+
+    def _bus_step(self, h: float, load: float) -> tuple[float, float, float]:
+        """Advance the bus voltage; return (V_mid, grid power, chopper power), V and W."""
+        s, bus = self.state, self.bus
+        v0 = s.bus_voltage
+        if v0 >= bus.chopper_on:
+            s.chopper_closed = True
+        elif v0 <= bus.chopper_off:
+            s.chopper_closed = False
+        g_chop = 1.0 / bus.chopper_resistance if s.chopper_closed else 0.0
+        c_h = bus.capacitance / h
+        v1 = v0
+        for _ in range(50):  # Newton on C (V1 - V0)/h - i_rect(Vm) + P/Vm + g Vm = 0 (monotone in V1)
+            vm = 0.5 * (v0 + v1)
+            i_rect = bus.rectifier_current(vm)
+            residual = c_h * (v1 - v0) - i_rect + load / vm + g_chop * vm
+            slope = c_h + 0.5 * (
+                (1.0 / bus.supply_resistance if i_rect > 0.0 else 0.0) - load / vm**2 + g_chop
+            )
+            delta = residual / slope
+            v1 -= delta
+            if abs(delta) <= 1e-13 * v0:
+                break
+        vm = 0.5 * (v0 + v1)
+        s.bus_voltage = v1
+        return vm, bus.supply_voltage * bus.rectifier_current(vm), g_chop * vm * vm

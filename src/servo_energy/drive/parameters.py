@@ -1,0 +1,95 @@
+"""The plant's parameters: names mirror the plant-record keys, so a record configures the FMU.
+
+``PARAMETERS`` lists every parameter of the co-simulation plant with its default,
+SI unit, lower bound and description.  ``record_values`` turns a plant record
+into the same names; the FMU registers exactly these variables.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from ..plant import Plant
+
+__all__ = ["PARAMETERS", "Parameter", "record_values"]
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One plant parameter: its default, SI unit, bound and meaning."""
+
+    name: str
+    default: float
+    unit: str
+    description: str
+    bound: Literal["positive", "non_negative", "any"] = "positive"
+
+
+# Units of load-side quantities depend on the transmission: COORDINATE_UNITS resolves
+# "q" (m | rad), "force" (N | N.m), "damping" (N.s/m | N.m.s/rad), "ratio" (m/rad | 1).
+COORDINATE_UNITS: dict[str, dict[str, str]] = {
+    "belt": {"q": "m", "q/s": "m/s", "q/s2": "m/s2", "force": "N", "damping": "N.s/m", "ratio": "m/rad"},
+    "gear": {
+        "q": "rad",
+        "q/s": "rad/s",
+        "q/s2": "rad/s2",
+        "force": "N.m",
+        "damping": "N.m.s/rad",
+        "ratio": "1",
+    },
+}
+
+PARAMETERS: tuple[Parameter, ...] = (
+    Parameter("motor.inertia", 1e-3, "kg.m2", "rotor inertia j_m"),
+    Parameter("motor.torque_constant", 1.0, "N.m/A", "torque constant K_t"),
+    Parameter("motor.back_emf_constant", 1.0, "V.s/rad", "back-emf constant K_e"),
+    Parameter("motor.resistance", 1.0, "Ohm", "winding resistance R"),
+    Parameter("motor.inductance", 0.0, "H", "winding inductance L; 0: R x 1 ms (estimate)", "non_negative"),
+    Parameter("motor.max_speed", 0.0, "rad/s", "speed limit of the drive; 0: none", "non_negative"),
+    Parameter("motor.max_torque", 0.0, "N.m", "torque (current) limit of the drive; 0: none", "non_negative"),
+    Parameter("transmission.ratio", 1.0, "ratio", "K_r, load unit per motor rad"),
+    Parameter("load.mass", 0.0, "kg", "load mass (belt)", "non_negative"),
+    Parameter("load.inertia", 0.0, "kg.m2", "load inertia (gear)", "non_negative"),
+    Parameter("load.incline", 0.0, "rad", "axis inclination (belt): gravity m g sin(incline)", "any"),
+    Parameter("friction.coulomb", 0.0, "force", "Coulomb friction f_s, load side", "non_negative"),
+    Parameter("friction.viscous", 0.0, "damping", "viscous friction f_v, load side", "non_negative"),
+    Parameter("brake.torque", 0.0, "force", "brake motor torque limit T_l, load side", "non_negative"),
+    Parameter("brake.torque_constant", 0.0, "N.m/A", "brake motor K_t; 0: as the motor", "non_negative"),
+    Parameter(
+        "brake.resistance", 0.0, "Ohm", "brake motor winding resistance; 0: as the motor", "non_negative"
+    ),
+    Parameter("drive.position_gain", 60.0, "1/s", "position loop gain Kp_pos"),
+    Parameter("drive.speed_bandwidth", 500.0, "rad/s", "speed loop bandwidth"),
+    Parameter("drive.current_bandwidth", 5000.0, "rad/s", "current loop bandwidth"),
+    Parameter("drive.position_window", 1e-5, "q", "in-position window: at rest inside it, integrators clear"),
+    Parameter("drive.current_limit", 0.0, "A", "current limit; 0: max_torque / K_t, or none", "non_negative"),
+    Parameter("drive.inverter_efficiency", 0.97, "1", "inverter efficiency, both directions"),
+    Parameter("drive.substep", 1.25e-4, "s", "internal integration and inner-loop period (8 kHz)"),
+    Parameter("dc_bus.capacitance", 2e-3, "F", "DC-bus capacitance C"),
+    Parameter("dc_bus.supply_voltage", 540.0, "V", "rectified grid voltage V_s"),
+    Parameter("dc_bus.supply_resistance", 0.5, "Ohm", "grid + rectifier resistance R_s"),
+    Parameter("dc_bus.chopper_on", 600.0, "V", "brake chopper switch-on voltage"),
+    Parameter("dc_bus.chopper_off", 580.0, "V", "brake chopper switch-off voltage"),
+    Parameter("dc_bus.chopper_resistance", 50.0, "Ohm", "brake chopper resistor R_ch"),
+)
+
+
+def record_values(plant: Plant) -> dict[str, float]:
+    """The plant record as parameter values (SI), keyed as :data:`PARAMETERS` (kind apart)."""
+    motor = plant.motor
+    load_key = "load.mass" if plant.transmission.kind == "belt" else "load.inertia"
+    return {
+        "motor.inertia": motor.inertia,
+        "motor.torque_constant": motor.torque_constant,
+        "motor.back_emf_constant": motor.back_emf_constant,
+        "motor.resistance": motor.resistance,
+        "motor.max_speed": motor.max_speed or 0.0,
+        "motor.max_torque": motor.max_torque or 0.0,
+        "transmission.ratio": plant.transmission.ratio,
+        load_key: plant.load.mass_or_inertia,
+        "load.incline": plant.load.incline,
+        "friction.coulomb": plant.friction.coulomb,
+        "friction.viscous": plant.friction.viscous,
+        "brake.torque": plant.brake.torque,
+    }

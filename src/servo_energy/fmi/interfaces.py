@@ -1,0 +1,156 @@
+"""The FMUs' variables: one declaration serves registration, units, bounds and descriptions.
+
+Units are FMI unit names (``N.m``, ``rad/s``); the load-coordinate placeholders
+``q``, ``q/s``, ``q/s2``, ``force``, ``damping``, ``ratio`` resolve to SI units per
+transmission kind (:data:`~servo_energy.drive.parameters.COORDINATE_UNITS`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from ..drive.parameters import PARAMETERS
+
+__all__ = ["INTERFACES", "METER", "PLANNER", "PLANT", "Variable", "plant_parameters"]
+
+Kind = Literal["Real", "Integer", "Boolean", "String"]
+Causality = Literal["parameter", "input", "output"]
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One FMU variable."""
+
+    name: str
+    kind: Kind
+    causality: Causality
+    description: str
+    unit: str | None = None
+    start: float | int | bool | str | None = None
+    minimum: float | None = None
+    maximum: float | None = None
+
+
+def plant_parameters() -> tuple[Variable, ...]:
+    """The plant-record parameters, as FMU parameters (shared by plant and planner)."""
+    kind = Variable(
+        "transmission.kind", "String", "parameter", '"belt" (q in m) or "gear" (q in rad)', start="belt"
+    )
+    return (kind,) + tuple(
+        Variable(
+            p.name,
+            "Real",
+            "parameter",
+            p.description,
+            p.unit,
+            p.default,
+            minimum=None if p.bound == "any" else 0.0,
+        )
+        for p in PARAMETERS
+    )
+
+
+def _outputs(*rows: tuple[str, str, str]) -> tuple[Variable, ...]:
+    return tuple(Variable(name, "Real", "output", text, unit) for name, unit, text in rows)
+
+
+PLANT: tuple[Variable, ...] = (
+    *plant_parameters(),
+    Variable("q_ref", "Real", "input", "reference position at the step's end", "q", 0.0),
+    Variable("v_ref", "Real", "input", "reference velocity at the step's end", "q/s", 0.0),
+    Variable("a_ref", "Real", "input", "reference acceleration at the step's end", "q/s2", 0.0),
+    *_outputs(
+        ("q", "q", "load position"),
+        ("v", "q/s", "load velocity"),
+        ("motor_speed", "rad/s", "motor shaft speed"),
+        ("motor_current", "A", "motor (DC-equivalent) current"),
+        ("motor_voltage", "V", "motor terminal voltage"),
+        ("motor_power", "W", "motor electrical power u i, mean over the last step"),
+        ("brake_power", "W", "brake motor's generated electrical power, mean over the last step"),
+        ("dc_bus_voltage", "V", "shared DC-bus voltage"),
+        ("grid_power", "W", "power drawn from the grid by the rectifier, mean over the last step"),
+        ("chopper_power", "W", "brake chopper power, mean over the last step"),
+        ("energy_electrical", "J", "int u i dt at the motor terminals"),
+        ("energy_joule", "J", "winding Joule loss"),
+        ("energy_conversion", "J", "int (Ke - Kt) w i dt: DC-equivalent mismatch (0 when Kt = Ke)"),
+        ("energy_friction", "J", "Coulomb + viscous friction loss"),
+        ("energy_brake", "J", "mechanical work absorbed by the brake motor"),
+        ("energy_potential", "J", "work against gravity"),
+        ("energy_kinetic", "J", "kinetic energy J w^2 / 2"),
+        ("energy_magnetic", "J", "magnetic energy L i^2 / 2"),
+        ("energy_brake_generated", "J", "brake motor's electrical output to the bus"),
+        ("energy_grid", "J", "energy drawn from the grid"),
+        ("energy_chopper", "J", "energy burnt in the brake chopper"),
+        ("energy_inverter", "J", "both inverters' losses"),
+        ("energy_rectifier", "J", "grid/rectifier resistance loss"),
+        ("energy_capacitor", "J", "DC-bus capacitor energy C V^2 / 2"),
+        (
+            "energy_balance_residual",
+            "J",
+            "electrical - (Joule + conversion + friction + brake + potential "
+            "+ kinetic + magnetic), relative to the start",
+        ),
+    ),
+)
+
+PLANNER: tuple[Variable, ...] = (
+    Variable(
+        "profile",
+        "String",
+        "parameter",
+        "trapezoidal, cycloidal, poly345, poly4567 or optimal",
+        start="trapezoidal",
+    ),
+    Variable(
+        "timing",
+        "String",
+        "parameter",
+        'given, or minimum energy: "T" (t1 = t3 = t1_ratio T), "t1" (at T), "both"',
+        start="given",
+    ),
+    Variable("distance", "Real", "parameter", "move length L", "q", 0.25, minimum=0.0),
+    Variable("T", "Real", "parameter", "move time (timing given or t1)", "s", 1.0, minimum=0.0),
+    Variable("t1", "Real", "parameter", "acceleration time (timing given)", "s", 0.3, minimum=0.0),
+    Variable("t3", "Real", "parameter", "deceleration time (timing given); 0: as t1", "s", 0.0, minimum=0.0),
+    Variable("t1_ratio", "Real", "parameter", "t1/T = t3/T when T is optimised", "1", 1.0 / 3.0, 0.0, 0.5),
+    Variable("dwell", "Real", "parameter", "rest after each move", "s", 0.0, minimum=0.0),
+    Variable("round_trips", "Integer", "parameter", "number of round trips", start=1, minimum=1),
+    *plant_parameters(),
+    *_outputs(
+        ("q_ref", "q", "reference position"),
+        ("v_ref", "q/s", "reference velocity"),
+        ("a_ref", "q/s2", "reference acceleration"),
+        ("planned_T", "s", "planned move time"),
+        ("planned_t1", "s", "planned acceleration time (0: law without ramps)"),
+        ("planned_t3", "s", "planned deceleration time (0: law without ramps)"),
+        ("energy_round_trip", "J", "closed-form energy of one round trip"),
+        ("energy_cycle", "J", "closed-form energy of all round trips"),
+    ),
+    Variable("finished", "Boolean", "output", "true once every round trip is done"),
+)
+
+METER: tuple[Variable, ...] = (
+    Variable(
+        "use_power",
+        "Boolean",
+        "parameter",
+        "integrate power_in (true) or voltage x current (false)",
+        start=True,
+    ),
+    Variable("voltage", "Real", "input", "voltage", "V", 0.0),
+    Variable("current", "Real", "input", "current", "A", 0.0),
+    Variable("power_in", "Real", "input", "power (e.g. a step-mean power)", "W", 0.0),
+    *_outputs(
+        ("power", "W", "measured power"),
+        ("energy", "J", "net energy int P dt"),
+        ("energy_consumed", "J", "int max(P, 0) dt (the paper's Eq. 11)"),
+        ("energy_regenerated", "J", "int max(-P, 0) dt"),
+    ),
+)
+
+INTERFACES: dict[str, tuple[Variable, ...]] = {
+    "TrajectoryPlanner": PLANNER,
+    "ServoPlant": PLANT,
+    "EnergyMeter": METER,
+}
