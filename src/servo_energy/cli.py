@@ -27,6 +27,7 @@ from .reproduction import default_plants_dir, reproduce
 __all__ = ["main"]
 
 USAGE_ERROR = 2
+DEFAULT_FMUS = Path("build/fmus")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -63,6 +64,29 @@ def _parser() -> argparse.ArgumentParser:
     best.add_argument("--asymmetric", action="store_true", help="with --vary both: t1 and t3 free apart")
     best.add_argument("--unconstrained", action="store_true", help="ignore max_speed / max_torque")
     best.set_defaults(run=_optimize)
+
+    build = commands.add_parser("build-fmus", help="build the planner, plant and meter FMUs")
+    build.add_argument("--out", type=Path, default=DEFAULT_FMUS, help=f"folder (default: {DEFAULT_FMUS})")
+    build.add_argument("--json", action="store_true", help="print one JSON object")
+    build.set_defaults(run=_build_fmus)
+
+    run = commands.add_parser("run", help="co-simulate a scenario's sweep through the FMUs")
+    run.add_argument(
+        "scenario", type=Path, help="scenario file, e.g. scenarios/cartesian_trapezoidal_test_T.toml"
+    )
+    run.add_argument("--out", type=Path, help="write result.json, points.csv and traces/ here")
+    run.add_argument("--fmus", type=Path, default=DEFAULT_FMUS, help="built FMUs (built here when missing)")
+    run.add_argument("--round-trips", type=int, help="override the scenario's number of round trips")
+    run.add_argument("--json", action="store_true", help="print one JSON object")
+    run.set_defaults(run=_run)
+
+    ssp = commands.add_parser("export-ssp", help="the scenario's system as an SSP 1.0 package")
+    ssp.add_argument("scenario", type=Path, help="scenario file")
+    ssp.add_argument("-o", "--output", type=Path, required=True, help="the .ssp file to write")
+    ssp.add_argument("--point", type=int, default=0, help="which sweep point's parameters (default 0)")
+    ssp.add_argument("--fmus", type=Path, default=DEFAULT_FMUS, help="built FMUs (built here when missing)")
+    ssp.add_argument("--json", action="store_true", help="print one JSON object")
+    ssp.set_defaults(run=_export_ssp)
 
     table = commands.add_parser("reproduce", help="the paper's Tables 2 and 4, paper beside ours")
     table.add_argument("--plants", type=Path, help="folder of plant records (default: the shipped plants/)")
@@ -103,6 +127,57 @@ def _optimize(args: argparse.Namespace) -> dict[str, Any]:
         constrained=not args.unconstrained,
     )
     return optimum_record(plant, axis, found)
+
+
+def _fmus(folder: Path, quiet: bool) -> Path:
+    """``folder`` with every FMU built (building the missing ones)."""
+    from .fmi.build import BUILDS, build_fmus
+
+    if not all(job.path(folder).is_file() for job in BUILDS):
+        if not quiet:
+            print(f"servo-energy: building the FMUs into {folder}", file=sys.stderr)
+        build_fmus(folder)
+    return folder
+
+
+def _build_fmus(args: argparse.Namespace) -> dict[str, Any]:
+    from .fmi.build import build_fmus
+
+    return {"fmus": [str(p) for p in build_fmus(args.out)]}
+
+
+def _run(args: argparse.Namespace) -> dict[str, Any]:
+    from .scenario import load_scenario
+    from .sweep import run_scenario, write_results
+
+    scenario = load_scenario(args.scenario)
+    if args.round_trips is not None:
+        scenario = scenario.with_round_trips(args.round_trips)
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        raise InputError("--out", str(args.out), "exists and is not a folder")
+    fmus = _fmus(args.fmus, args.json)
+    total = len(scenario.values)
+
+    def progress(result) -> None:  # type: ignore[no-untyped-def]
+        if not args.json:
+            print(f"  point {result.point.index + 1}/{total} {result.point.label} s done", file=sys.stderr)
+
+    result = run_scenario(scenario, fmus, progress)
+    if args.out is not None:
+        write_results(result, args.out)
+    return result.record()
+
+
+def _export_ssp(args: argparse.Namespace) -> dict[str, Any]:
+    from .scenario import load_scenario
+    from .ssp import export_ssp
+
+    scenario = load_scenario(args.scenario)
+    points = scenario.points()
+    if not 0 <= args.point < len(points):
+        raise InputError("--point", args.point, f"must be in 0..{len(points) - 1}")
+    target = export_ssp(scenario, points[args.point], _fmus(args.fmus, args.json), args.output)
+    return {"ssp": str(target), "scenario": scenario.name, "point": points[args.point].label}
 
 
 def _reproduce(args: argparse.Namespace) -> dict[str, Any]:

@@ -3,10 +3,16 @@
 Like ``fmpy/ssp/simulation.py``: instantiate, set parameters, initialise, then
 per step set inputs, step each FMU in order, copy connections, record.  Names
 are resolved to value references once; time is ``t0 + n h``.
+
+Each FMU file is extracted once per process and its library is never unloaded:
+pythonfmu's binary finalises its Python state when unloaded, which corrupts a
+Python host's heap (PythonFMU issue #228; fmpy's advice in FMPy #147 is not to
+free the library).  Instances are freed after every run.
 """
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import math
 import shutil
@@ -57,15 +63,39 @@ class Trace:
         return self.signals[name]
 
 
+class FMU2ResidentSlave(FMU2Slave):  # type: ignore[misc]
+    """An FMU2Slave that leaves its shared library loaded (see the module docstring).
+
+    fmpy derives the FMI version from the class name, hence the "FMU2" prefix.
+    """
+
+    def freeLibrary(self) -> None:  # noqa: N802 (fmpy's name)
+        pass
+
+
+_EXTRACTED: dict[tuple[str, int], Path] = {}
+_WORKDIR = Path(tempfile.mkdtemp(prefix="servo_energy_fmus_"))
+atexit.register(shutil.rmtree, _WORKDIR, ignore_errors=True)
+
+
+def _extracted(fmu: Path) -> Path:
+    """``fmu`` unzipped once per process (a rebuilt file is extracted again)."""
+    key = (str(fmu.resolve()), fmu.stat().st_mtime_ns)
+    if key not in _EXTRACTED:
+        target = _WORKDIR / f"{len(_EXTRACTED):03d}_{fmu.stem}"
+        _EXTRACTED[key] = Path(extract(str(fmu), unzipdir=str(target)))
+    return _EXTRACTED[key]
+
+
 class _Instance:
     """An instantiated FMU with its value references."""
 
-    def __init__(self, component: Component, workdir: Path) -> None:
+    def __init__(self, component: Component) -> None:
         self.name = component.name
         description = read_model_description(str(component.fmu))
         self.variables = {v.name: v for v in description.modelVariables}
-        unzipped = extract(str(component.fmu), unzipdir=str(workdir / component.name))
-        self.slave = FMU2Slave(
+        unzipped = str(_extracted(component.fmu))
+        self.slave = FMU2ResidentSlave(
             guid=description.guid,
             unzipDirectory=unzipped,
             modelIdentifier=description.coSimulation.modelIdentifier,
@@ -116,11 +146,10 @@ class Master:
 
     def run(self, stop_time: float, start_time: float = 0.0) -> Trace:
         """Simulate from ``start_time`` to ``stop_time`` (s); return the recorded signals."""
-        workdir = Path(tempfile.mkdtemp(prefix="servo_energy_cosim_"))
         instances: list[_Instance] = []
         try:
             for component in self.components:
-                instance = _Instance(component, workdir)
+                instance = _Instance(component)
                 instance.slave.instantiate()
                 instances.append(instance)
             return self._simulate({i.name: i for i in instances}, start_time, stop_time)
@@ -129,7 +158,6 @@ class Master:
                 with contextlib.suppress(Exception):  # a failed instance cannot terminate
                     instance.slave.terminate()
                 instance.slave.freeInstance()
-            shutil.rmtree(workdir, ignore_errors=True)
 
     def _simulate(self, by_name: dict[str, _Instance], start: float, stop: float) -> Trace:
         for instance in by_name.values():

@@ -8,7 +8,7 @@ subclasses built-in errors.
 
 from __future__ import annotations
 
-__all__ = ["InputError", "PlantRecordError", "ProfileError"]
+__all__ = ["InputError", "PlantRecordError", "ProfileError", "RecordError", "ScenarioError"]
 
 
 class InputError(ValueError):
@@ -31,8 +31,8 @@ class InputError(ValueError):
         super().__init__(f"{field} = {value!r}: {reason}")
 
 
-class PlantRecordError(InputError):
-    """A plant record (TOML file) is malformed; the message names the file."""
+class RecordError(InputError):
+    """A TOML file of ours (plant record, scenario) is malformed; the message names the file."""
 
     def __init__(self, path: str, field: str, value: object, reason: str) -> None:
         self.path = path
@@ -41,6 +41,14 @@ class PlantRecordError(InputError):
 
     def __str__(self) -> str:
         return str(self.args[0])
+
+
+class PlantRecordError(RecordError):
+    """A plant record (``plants/*.toml``) is malformed."""
+
+
+class ScenarioError(RecordError):
+    """A scenario file (``scenarios/*.toml``) is malformed."""
 
 
 class ProfileError(InputError):

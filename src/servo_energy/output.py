@@ -118,6 +118,9 @@ def print_records(record: dict[str, Any]) -> None:
         _print_reproduction(record["entries"])
         print(f"Energies: Table 2 per round trip, Table 4 per move. Reading: {record['reading']}")
         return
+    if "points" in record:
+        _print_sweep(record)
+        return
     width = max(len(key) for key in record)
     for key, value in record.items():
         if key == "units":
@@ -134,6 +137,25 @@ def _show(value: Any) -> str:
     if isinstance(value, float):
         return f"{value:.6g}"
     return "-" if value is None else str(value)
+
+
+def _print_sweep(record: dict[str, Any]) -> None:
+    print(f"{record['scenario']}  (energies per round trip, J; {record['round_trips']} round trips)")
+    print(f"{'T/s':>8} {'t1/s':>8} {'co-sim':>10} {'consumed':>10} {'closed':>10} {'dev/%':>8} {'grid':>10}")
+    for p in record["points"]:
+        t1 = "-" if p["t1"] is None else f"{p['t1']:.4g}"
+        print(
+            f"{p['T']:>8.4g} {t1:>8} {p['energy_cosim']:>10.3f} {p['energy_consumed']:>10.3f} "
+            f"{p['energy_closed_form']:>10.3f} {p['deviation_percent']:>+8.3f} {p['energy_grid']:>10.3f}"
+        )
+    best = record["optimum"]
+    varied = best["varied"]
+    key = "T" if varied == "T" else "t1"
+    print(
+        f"optimum ({varied}): closed form {key} = {best['closed_form'][key]:.4g} s "
+        f"({best['closed_form']['energy_closed_form']:.3f} J), co-simulated {key} = {best['cosim'][key]:.4g} s "
+        f"({best['cosim']['energy_cosim']:.3f} J); same grid point: {best['same_point']}"
+    )
 
 
 _COLUMNS = (

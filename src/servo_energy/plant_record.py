@@ -8,13 +8,13 @@ value.  All values are SI and load-side.
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from .errors import PlantRecordError
 from .plant import Brake, Friction, Load, Motor, Plant, Transmission
+from .toml_file import read_toml
 
 __all__ = ["load_plant", "plant_from_mapping"]
 
@@ -54,16 +54,7 @@ def load_plant(path: str | Path) -> Plant:
     PlantRecordError
         The file is missing, is not TOML, or breaks the schema.
     """
-    where = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise PlantRecordError(where, "file", where, f"cannot be read ({exc.strerror})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise PlantRecordError(where, "file", where, f"is not valid TOML ({exc})") from None
-    return plant_from_mapping(data, where)
+    return plant_from_mapping(read_toml(path, PlantRecordError), str(path))
 
 
 def plant_from_mapping(data: Mapping[str, Any], where: str = "<plant>") -> Plant:

@@ -25,6 +25,7 @@ __all__ = [
     "ThreePhaseLaw",
     "Trapezoidal",
     "get_law",
+    "has_ramp_times",
 ]
 
 PROFILES = ("trapezoidal", "cycloidal", "poly345", "poly4567", "optimal")
@@ -49,6 +50,11 @@ def get_law(name: str, coefficients: EnergyCoefficients | None = None) -> Motion
         return _FIXED_LAWS[name]
     except KeyError:
         raise InputError("profile", name, f"unknown; choose one of {', '.join(PROFILES)}") from None
+
+
+def has_ramp_times(name: str) -> bool:
+    """Whether the law called ``name`` has acceleration/deceleration times t1, t3."""
+    return name in _FIXED_LAWS and _FIXED_LAWS[name].has_ramp_times
 
 
 def weight_ratio(coefficients: EnergyCoefficients) -> Real:

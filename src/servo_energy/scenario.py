@@ -1,0 +1,254 @@
+"""Scenario files (``scenarios/*.toml``): a plant, a motion, a sweep, co-simulation settings.
+
+Schema (SI units; see ``docs/scenarios.md``)::
+
+    name = "..."                      # required
+    plant = "../plants/x.toml"        # required, relative to the scenario file
+    [motion]                          # required
+    profile = "trapezoidal"           # any law of the core
+    distance = 0.25                   # m (belt) | rad (gear), > 0
+    T = 1.0                           # s, fixed move time (required when t1 is swept)
+    t1_ratio = 0.3333                 # t1 = t3 = t1_ratio T when T is swept (ramp laws)
+    round_trips = 10                  # >= 1
+    dwell = 0.2                       # s, rest after each move, >= 0
+    [sweep]                           # required
+    vary = "T"                        # "T" or "t1" (t1 = t3)
+    values = [0.7, 0.8]               # s; or start, stop, step (stop included)
+    [cosim]                           # optional
+    step = 0.001                      # s, communication step
+    [parameters]                      # optional: ServoPlant parameter overrides, e.g. "drive.speed_bandwidth"
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from .cycle import CycleSettings
+from .drive.parameters import PARAMETERS
+from .errors import InputError, PlantRecordError, ScenarioError
+from .laws import PROFILES, has_ramp_times
+from .plant import Plant
+from .plant_record import load_plant
+from .toml_file import number, read_toml, refuse_unknown
+
+__all__ = ["Scenario", "SweepPoint", "load_scenario"]
+
+_TOP = {"name", "description", "plant", "motion", "sweep", "cosim", "parameters"}
+_MOTION = {"profile", "distance", "T", "t1_ratio", "round_trips", "dwell"}
+_SWEEP = {"vary", "values", "start", "stop", "step"}
+_COSIM = {"step"}
+_MAX_POINTS = 10_000
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One co-simulation of a sweep: the move time and ramp times, s."""
+
+    index: int
+    varied: str
+    duration: float
+    t1: float | None
+    t3: float | None
+
+    @property
+    def label(self) -> str:
+        """``T=1.2`` or ``t1=0.3``: the swept value, for file names and tables."""
+        value = self.duration if self.varied == "T" else self.t1
+        return f"{self.varied}={value:.6g}"
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario."""
+
+    name: str
+    path: Path
+    plant_path: Path
+    plant: Plant
+    profile: str
+    distance: float
+    vary: str
+    values: tuple[float, ...]
+    round_trips: int
+    dwell: float
+    duration: float | None = None
+    t1_ratio: float | None = None
+    step: float = 1e-3
+    parameters: Mapping[str, float] = field(default_factory=dict)
+    description: str = ""
+
+    def points(self) -> list[SweepPoint]:
+        """The sweep, point by point."""
+        ramp = has_ramp_times(self.profile)
+        out = []
+        for k, value in enumerate(self.values):
+            if self.vary == "T":
+                t1 = self.t1_ratio * value if ramp and self.t1_ratio is not None else None
+                out.append(SweepPoint(k, "T", value, t1, t1))
+            else:
+                assert self.duration is not None
+                out.append(SweepPoint(k, "t1", self.duration, value, value))
+        return out
+
+    def cycle(self, point: SweepPoint) -> CycleSettings:
+        """The planner settings of ``point``."""
+        return CycleSettings(
+            profile=self.profile,
+            distance=self.distance,
+            duration=point.duration,
+            t1=point.t1 or 0.0,
+            t3=point.t3 or 0.0,
+            timing="given",
+            dwell=self.dwell,
+            round_trips=self.round_trips,
+        )
+
+    def with_round_trips(self, round_trips: int) -> Scenario:
+        """The same scenario with another number of round trips."""
+        if round_trips < 1:
+            raise InputError("--round-trips", round_trips, "must be >= 1")
+        return replace(self, round_trips=round_trips)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file (and the plant record it names).
+
+    Raises
+    ------
+    ScenarioError
+        Any violation, naming the file, the key and the value.
+    """
+    where = str(path)
+    data = read_toml(path, ScenarioError)
+    refuse_unknown(data, _TOP, where, "", ScenarioError)
+    name = data.get("name")
+    if not isinstance(name, str) or not name.strip():
+        raise ScenarioError(where, "name", name, "required, a non-empty string")
+    plant_path = _plant_path(data, Path(path), where)
+    try:
+        plant = load_plant(plant_path)
+    except PlantRecordError as error:
+        raise ScenarioError(
+            where, "plant", str(plant_path), f"is not a valid plant record ({error})"
+        ) from None
+    motion = _table(data, "motion", where, _MOTION, required=True)
+    sweep = _table(data, "sweep", where, _SWEEP, required=True)
+    cosim = _table(data, "cosim", where, _COSIM, required=False)
+    profile = motion.get("profile")
+    if profile not in PROFILES:
+        raise ScenarioError(where, "motion.profile", profile, f"must be one of {', '.join(PROFILES)}")
+    distance = number(
+        motion.get("distance"), "motion.distance", where, ScenarioError, unit="m or rad", positive=True
+    )
+    round_trips = motion.get("round_trips", 1)
+    if isinstance(round_trips, bool) or not isinstance(round_trips, int) or round_trips < 1:
+        raise ScenarioError(where, "motion.round_trips", round_trips, "must be an integer >= 1")
+    dwell = number(motion.get("dwell", 0.0), "motion.dwell", where, ScenarioError, unit="s")
+    vary = sweep.get("vary")
+    if vary not in ("T", "t1"):
+        raise ScenarioError(where, "sweep.vary", vary, 'must be "T" or "t1"')
+    values = _values(sweep, where)
+    ramp = has_ramp_times(profile)
+    duration = t1_ratio = None
+    if vary == "T":
+        if ramp:
+            t1_ratio = number(
+                motion.get("t1_ratio"), "motion.t1_ratio", where, ScenarioError, unit="1", positive=True
+            )
+            if t1_ratio > 0.5:
+                raise ScenarioError(where, "motion.t1_ratio", t1_ratio, "must be <= 0.5 (t1 + t3 <= T)")
+        elif "t1_ratio" in motion:
+            raise ScenarioError(
+                where, "motion.t1_ratio", motion["t1_ratio"], f"profile {profile} has no ramp"
+            )
+    else:
+        if not ramp:
+            raise ScenarioError(where, "sweep.vary", vary, f"profile {profile} has no ramp time to vary")
+        duration = number(motion.get("T"), "motion.T", where, ScenarioError, unit="s", positive=True)
+        bad = [v for v in values if 2.0 * v > duration]
+        if bad:
+            raise ScenarioError(where, "sweep.values", bad[0], f"t1 = t3 must be <= T/2 = {duration / 2} s")
+    step = number(cosim.get("step", 1e-3), "cosim.step", where, ScenarioError, unit="s", positive=True)
+    return Scenario(
+        name=name,
+        path=Path(path),
+        plant_path=plant_path,
+        plant=plant,
+        profile=profile,
+        distance=distance,
+        vary=vary,
+        values=values,
+        round_trips=round_trips,
+        dwell=dwell,
+        duration=duration,
+        t1_ratio=t1_ratio,
+        step=step,
+        parameters=_parameters(data, where),
+        description=str(data.get("description", "")),
+    )
+
+
+def _plant_path(data: Mapping[str, Any], path: Path, where: str) -> Path:
+    plant = data.get("plant")
+    if not isinstance(plant, str) or not plant:
+        raise ScenarioError(where, "plant", plant, "required: path of a plant record, relative to this file")
+    resolved = (path.parent / plant).resolve()
+    if not resolved.is_file():
+        raise ScenarioError(where, "plant", plant, f"no such file ({resolved})")
+    return resolved
+
+
+def _table(
+    data: Mapping[str, Any], name: str, where: str, keys: set[str], *, required: bool
+) -> dict[str, Any]:
+    table = data.get(name)
+    if table is None and not required:
+        return {}
+    if not isinstance(table, dict):
+        raise ScenarioError(where, f"[{name}]", table, "required table is missing")
+    refuse_unknown(table, keys, where, f"{name}.", ScenarioError)
+    return table
+
+
+def _values(sweep: Mapping[str, Any], where: str) -> tuple[float, ...]:
+    """The swept values, s: a list, or start..stop (included) by step."""
+    if "values" in sweep:
+        if any(k in sweep for k in ("start", "stop", "step")):
+            raise ScenarioError(
+                where, "sweep.values", sweep["values"], "give values or start/stop/step, not both"
+            )
+        raw = sweep["values"]
+        if not isinstance(raw, list) or not raw:
+            raise ScenarioError(where, "sweep.values", raw, "must be a non-empty list of times (s)")
+        return tuple(number(v, "sweep.values", where, ScenarioError, unit="s", positive=True) for v in raw)
+    start, stop, step = (
+        number(sweep.get(k), f"sweep.{k}", where, ScenarioError, unit="s", positive=True)
+        for k in ("start", "stop", "step")
+    )
+    if stop < start:
+        raise ScenarioError(where, "sweep.stop", stop, f"must be >= sweep.start = {start}")
+    count = math.floor((stop - start) / step + 1e-9) + 1
+    if count > _MAX_POINTS:
+        raise ScenarioError(where, "sweep.step", step, f"gives {count} points (more than {_MAX_POINTS})")
+    return tuple(round(start + k * step, 12) for k in range(count))
+
+
+def _parameters(data: Mapping[str, Any], where: str) -> dict[str, float]:
+    table = data.get("parameters", {})
+    if not isinstance(table, dict):
+        raise ScenarioError(where, "[parameters]", table, "must be a table of ServoPlant parameters")
+    known = {
+        p.name: p.unit
+        for p in PARAMETERS
+        if p.name.startswith(("drive.", "dc_bus.", "motor.inductance", "brake."))
+    }
+    out = {}
+    for key, value in table.items():
+        if key not in known:
+            raise ScenarioError(where, f"parameters.{key}", value, "not a drive, DC-bus or brake parameter")
+        out[key] = number(value, f"parameters.{key}", where, ScenarioError, unit=known[key])
+    return out

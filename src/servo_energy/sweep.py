@@ -1,0 +1,225 @@
+"""Co-simulate a scenario point by point: planner -> plant -> meters, through the real FMUs.
+
+Per point, energies are per round trip (J): the motor-terminal meter's net
+energy and its Eq. (11) consumed energy, the grid meter's energy, beside the
+closed form the planner predicts.  Results and traces are written atomically.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .cosim import Component, Connection, Master, Trace
+from .drive.parameters import record_values
+from .fmi.build import fmu_paths
+from .scenario import Scenario, SweepPoint
+
+__all__ = ["PointResult", "SweepResult", "run_scenario", "system", "write_results"]
+
+REFERENCES = ("q_ref", "v_ref", "a_ref")
+METERS = {"motor_meter": "motor_power", "grid_meter": "grid_power", "brake_meter": "brake_power"}
+TRACED = (
+    ("planner", "q_ref"),
+    ("plant", "q"),
+    ("planner", "v_ref"),
+    ("plant", "v"),
+    ("plant", "motor_current"),
+    ("plant", "motor_voltage"),
+    ("plant", "motor_power"),
+    ("plant", "brake_power"),
+    ("plant", "grid_power"),
+    ("plant", "chopper_power"),
+    ("plant", "dc_bus_voltage"),
+    ("motor_meter", "energy"),
+    ("motor_meter", "energy_consumed"),
+    ("motor_meter", "energy_regenerated"),
+    ("grid_meter", "energy"),
+    ("brake_meter", "energy"),
+    ("plant", "energy_electrical"),
+    ("plant", "energy_balance_residual"),
+    ("plant", "energy_chopper"),
+    ("planner", "energy_round_trip"),
+)
+
+
+@dataclass(frozen=True)
+class PointResult:
+    """One sweep point's energies, J per round trip, and its traces."""
+
+    point: SweepPoint
+    energy_cosim: float
+    energy_consumed: float
+    energy_regenerated: float
+    energy_grid: float
+    energy_brake_generated: float
+    energy_chopper: float
+    energy_closed_form: float
+    balance_residual: float  # max |residual| / final electrical energy
+    trace: Trace
+
+    @property
+    def deviation_percent(self) -> float:
+        """Co-simulated net energy against the closed form, %."""
+        return 100.0 * (self.energy_cosim / self.energy_closed_form - 1.0)
+
+    def record(self) -> dict[str, Any]:
+        """The JSON row of this point."""
+        p = self.point
+        return {
+            "index": p.index,
+            "T": p.duration,
+            "t1": p.t1,
+            "t3": p.t3,
+            "energy_cosim": self.energy_cosim,
+            "energy_consumed": self.energy_consumed,
+            "energy_regenerated": self.energy_regenerated,
+            "energy_closed_form": self.energy_closed_form,
+            "deviation_percent": self.deviation_percent,
+            "energy_grid": self.energy_grid,
+            "energy_brake_generated": self.energy_brake_generated,
+            "energy_chopper": self.energy_chopper,
+            "balance_residual": self.balance_residual,
+        }
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """A scenario's points and optima."""
+
+    scenario: Scenario
+    points: list[PointResult]
+
+    def optimum(self) -> dict[str, Any]:
+        """The grid point of least energy, by the closed form and by co-simulation."""
+        closed = min(self.points, key=lambda r: r.energy_closed_form)
+        cosim = min(self.points, key=lambda r: r.energy_cosim)
+        return {
+            "closed_form": closed.record(),
+            "cosim": cosim.record(),
+            "same_point": closed.point.index == cosim.point.index,
+            "varied": self.scenario.vary,
+        }
+
+    def record(self) -> dict[str, Any]:
+        """The whole result as one JSON object (energies per round trip, J)."""
+        return {
+            "scenario": self.scenario.name,
+            "file": str(self.scenario.path),
+            "vary": self.scenario.vary,
+            "round_trips": self.scenario.round_trips,
+            "step": self.scenario.step,
+            "points": [r.record() for r in self.points],
+            "optimum": self.optimum(),
+            "units": "SI; J per round trip",
+        }
+
+
+def system(scenario: Scenario, point: SweepPoint, fmus: Path) -> tuple[Master, float]:
+    """The co-simulation of one point, and its stop time (s)."""
+    plant = scenario.plant
+    kind = plant.transmission.kind
+    paths = fmu_paths(fmus, kind)
+    values: dict[str, Any] = {"transmission.kind": kind, **record_values(plant)}
+    cycle = scenario.cycle(point)
+    planner = {
+        "profile": cycle.profile,
+        "timing": "given",
+        "distance": cycle.distance,
+        "T": cycle.duration,
+        "t1": cycle.t1,
+        "t3": cycle.t3,
+        "dwell": cycle.dwell,
+        "round_trips": cycle.round_trips,
+        **values,
+    }
+    components = [
+        Component("planner", paths["TrajectoryPlanner"], planner),
+        Component("plant", paths["ServoPlant"], {**values, **scenario.parameters}),
+        *(Component(meter, paths["EnergyMeter"], {}) for meter in METERS),
+    ]
+    connections = [Connection("planner", r, "plant", r) for r in REFERENCES] + [
+        Connection("plant", power, meter, "power_in") for meter, power in METERS.items()
+    ]
+    stop = cycle.round_trips * 2.0 * (cycle.duration + cycle.dwell)
+    return Master(components, connections, record=TRACED, step=scenario.step), stop
+
+
+def run_point(scenario: Scenario, point: SweepPoint, fmus: Path) -> PointResult:
+    """Co-simulate one point."""
+    master, stop = system(scenario, point, fmus)
+    trace = master.run(stop)
+    trips = scenario.round_trips
+
+    def last(name: str) -> float:
+        return float(trace[name][-1]) / trips
+
+    electrical = float(trace["plant.energy_electrical"][-1])
+    residual = float(np.max(np.abs(trace["plant.energy_balance_residual"])))
+    return PointResult(
+        point=point,
+        energy_cosim=last("motor_meter.energy"),
+        energy_consumed=last("motor_meter.energy_consumed"),
+        energy_regenerated=last("motor_meter.energy_regenerated"),
+        energy_grid=last("grid_meter.energy"),
+        energy_brake_generated=last("brake_meter.energy"),
+        energy_chopper=last("plant.energy_chopper"),
+        energy_closed_form=float(trace["planner.energy_round_trip"][-1]),
+        balance_residual=residual / abs(electrical) if electrical else residual,
+        trace=trace,
+    )
+
+
+def run_scenario(
+    scenario: Scenario, fmus: Path, progress: Callable[[PointResult], None] | None = None
+) -> SweepResult:
+    """Co-simulate every point of ``scenario`` in order."""
+    results = []
+    for point in scenario.points():
+        result = run_point(scenario, point, fmus)
+        results.append(result)
+        if progress is not None:
+            progress(result)
+    return SweepResult(scenario, results)
+
+
+def write_results(result: SweepResult, out: Path) -> None:
+    """Write ``result.json``, ``points.csv`` and ``traces/<point>.npz`` to ``out``, atomically.
+
+    Everything is written to a sibling temporary folder first, which then
+    replaces ``out``: a failure leaves ``out`` as it was.
+    """
+    out = out.resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        record = result.record()
+        (staging / "result.json").write_text(json.dumps(record, indent=2) + "\n")
+        with (staging / "points.csv").open("w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=list(record["points"][0]))
+            writer.writeheader()
+            writer.writerows(record["points"])
+        traces = staging / "traces"
+        traces.mkdir()
+        for r in result.points:
+            arrays = {"time": r.trace.time, **r.trace.signals}
+            np.savez_compressed(traces / f"{r.point.index:03d}_{r.point.label}.npz", **arrays)
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
+            os.replace(out, old / out.name)
+            os.replace(staging, out)
+            shutil.rmtree(old)
+        else:
+            os.replace(staging, out)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise

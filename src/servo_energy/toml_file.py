@@ -1,0 +1,48 @@
+"""Reading our TOML files (plant records, scenarios) with one-line errors naming file, key and value."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from .errors import RecordError
+
+__all__ = ["number", "read_toml", "refuse_unknown"]
+
+
+def read_toml(path: str | Path, error: type[RecordError]) -> dict[str, Any]:
+    """Parse ``path``; a missing or invalid file raises ``error`` naming it."""
+    where = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise error(where, "file", where, f"cannot be read ({exc.strerror})") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(where, "file", where, f"is not valid TOML ({exc})") from None
+
+
+def refuse_unknown(
+    table: Mapping[str, Any], allowed: set[str], where: str, prefix: str, error: type[RecordError]
+) -> None:
+    """Raise ``error`` for the first key of ``table`` not in ``allowed``."""
+    for key, value in table.items():
+        if key not in allowed:
+            raise error(where, f"{prefix}{key}", value, "unknown key")
+
+
+def number(
+    value: Any, field: str, where: str, error: type[RecordError], *, unit: str, positive: bool = False
+) -> float:
+    """``value`` as a finite float (> 0 with ``positive``, else >= 0), or ``error``."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise error(where, field, value, f"must be a finite number ({unit})")
+    if positive and value <= 0.0:
+        raise error(where, field, value, f"must be > 0 ({unit})")
+    if value < 0.0:
+        raise error(where, field, value, f"must be >= 0 ({unit})")
+    return float(value)
