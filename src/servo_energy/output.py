@@ -153,8 +153,9 @@ def _print_sweep(record: dict[str, Any]) -> None:
     key = "T" if varied == "T" else "t1"
     print(
         f"optimum ({varied}): closed form {key} = {best['closed_form'][key]:.4g} s "
-        f"({best['closed_form']['energy_closed_form']:.3f} J), co-simulated {key} = {best['cosim'][key]:.4g} s "
-        f"({best['cosim']['energy_cosim']:.3f} J); same grid point: {best['same_point']}"
+        f"({best['closed_form']['energy_closed_form']:.3f} J), "
+        f"co-simulated {key} = {best['cosim'][key]:.4g} s ({best['cosim']['energy_cosim']:.3f} J); "
+        f"same grid point: {best['same_point']}"
     )
 
 

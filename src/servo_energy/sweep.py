@@ -212,7 +212,7 @@ def write_results(result: SweepResult, out: Path) -> None:
         traces.mkdir()
         for r in result.points:
             arrays = {"time": r.trace.time, **r.trace.signals}
-            np.savez_compressed(traces / f"{r.point.index:03d}_{r.point.label}.npz", **arrays)
+            np.savez_compressed(traces / f"{r.point.index:03d}_{r.point.label}.npz", **arrays)  # type: ignore[arg-type]
         if out.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
             os.replace(out, old / out.name)
