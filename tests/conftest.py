@@ -6,6 +6,7 @@ import os
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import settings
 from hypothesis import strategies as st
 
@@ -75,3 +76,13 @@ def quadrature_points(move) -> list[float] | None:  # type: ignore[no-untyped-de
             if edge < duration / 2:
                 points |= {edge, duration - edge}
     return sorted(points) or None
+
+
+@pytest.fixture(scope="session")
+def fmus(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The FMUs, built once per test session by the project's own build."""
+    from servo_energy.fmi.build import build_fmus
+
+    folder = tmp_path_factory.mktemp("fmus")
+    build_fmus(folder)
+    return folder

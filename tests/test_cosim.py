@@ -1,0 +1,88 @@
+"""Co-simulation through the real FMUs: the paper's sweeps, the shared DC bus, the SSP package."""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy.ssp.simulation import simulate_ssp
+from fmpy.ssp.ssd import read_ssv
+
+from conftest import ROOT
+from servo_energy.scenario import load_scenario
+from servo_energy.ssp import export_ssp
+from servo_energy.sweep import run_point, run_scenario
+
+SCENARIOS = ROOT / "scenarios"
+TABLE_2 = [
+    "cartesian_trapezoidal_test_T",
+    "cartesian_trapezoidal_test_t1",
+    "cartesian_cycloidal_test_T",
+    "cartesian_cycloidal_test_t1",
+]
+
+
+@pytest.mark.parametrize("name", TABLE_2)
+def test_table_2_sweeps_match_the_closed_form(name: str, fmus: Path) -> None:
+    """Every point within 1 % (one round trip per point, to keep the suite short), the same optimum."""
+    scenario = load_scenario(SCENARIOS / f"{name}.toml").with_round_trips(1)
+    result = run_scenario(scenario, fmus)
+    for point in result.points:
+        assert abs(point.deviation_percent) < 1.0, point.record()
+        assert point.balance_residual <= 1e-6
+        assert point.energy_consumed >= point.energy_cosim - 1e-9  # Eq. 11 never counts regeneration
+    assert result.optimum()["same_point"]
+    worst = max(abs(p.deviation_percent) for p in result.points)
+    assert worst < 0.1  # measured: 0.03 % (docs/reproduction.md)
+
+
+def test_ten_round_trips_cost_ten_times_one(fmus: Path) -> None:
+    scenario = load_scenario(SCENARIOS / "cartesian_trapezoidal_test_T.toml")
+    point = scenario.points()[7]  # T = 1.4 s, the optimum
+    one = run_point(scenario.with_round_trips(1), point, fmus)
+    ten = run_point(scenario, point, fmus)  # the shipped scenario: 10 round trips
+    assert ten.energy_cosim == pytest.approx(one.energy_cosim, rel=1e-3)  # both per round trip
+
+
+def test_bench_brake_energy_flows_through_the_shared_bus(fmus: Path) -> None:
+    scenario = load_scenario(SCENARIOS / "bench_direct_test_T.toml").with_round_trips(1)
+    fast, slow = (run_point(scenario, p, fmus) for p in (scenario.points()[0], scenario.points()[8]))
+    resistance, torque_constant = 0.26 / np.sqrt(2), 1.46  # the brake motor is the bench's second BMD 170
+    for point in (fast, slow):
+        trace = point.trace
+        # the brake motor turns T_l U of work per move into electricity, less its own winding loss
+        brake_joule = resistance * (10.0 / torque_constant) ** 2 * 2 * point.point.duration
+        assert point.energy_brake_generated == pytest.approx(2 * 10.0 * 100 * np.pi - brake_joule, rel=2e-3)
+        # and the grid supplies only the difference
+        assert point.energy_grid < point.energy_cosim - 0.8 * point.energy_brake_generated
+        assert point.energy_grid > point.energy_cosim - point.energy_brake_generated  # losses are real
+        # while moving, the bus carries the brake's power to the motor: grid power below motor power
+        moving = trace["plant.v"] > 1.0
+        assert np.all(trace["plant.grid_power"][moving] < trace["plant.motor_power"][moving])
+        assert np.all(trace["plant.grid_power"] >= 0.0)  # the diode rectifier never feeds the grid
+    # T = 2 s: decelerating the rotors while braking overfills the capacitor; the chopper opens
+    assert fast.energy_chopper > 10.0
+    assert np.max(fast.trace["plant.dc_bus_voltage"]) > 600.0
+    assert slow.energy_chopper == 0.0  # T = 8 s: the capacitor holds it
+    assert np.max(slow.trace["plant.dc_bus_voltage"]) < 600.0
+
+
+def test_ssp_package_runs_in_fmpy_and_matches_our_master(fmus: Path, tmp_path: Path) -> None:
+    scenario = load_scenario(SCENARIOS / "cartesian_trapezoidal_test_T.toml").with_round_trips(1)
+    point = scenario.points()[7]
+    package = export_ssp(scenario, point, fmus, tmp_path / "system.ssp")
+    with zipfile.ZipFile(package) as archive:
+        names = set(archive.namelist())
+    assert {"SystemStructure.ssd", "resources/parameters.ssv", "resources/ServoPlant.fmu"} <= names
+    ours = run_point(scenario, point, fmus)
+    # fmpy's simulate_ssp applies only a given parameter set, and only non-String values: the
+    # Strings (profile "trapezoidal", timing "given", kind "belt") are the FMUs' defaults here
+    parameters = read_ssv(str(package), resource="resources/parameters.ssv")
+    parameters.parameters = [p for p in parameters.parameters if p.type != "String"]
+    stop = scenario.round_trips * 2 * (point.duration + scenario.dwell)
+    rows = simulate_ssp(str(package), stop_time=stop, step_size=scenario.step, parameter_set=parameters)
+    jacobi = float(rows["motor_meter.energy"][-1])
+    assert jacobi == pytest.approx(ours.energy_cosim, rel=0.01)  # Jacobi vs Gauss-Seidel
+    assert float(rows["grid_meter.energy"][-1]) == pytest.approx(ours.energy_grid, rel=0.01)

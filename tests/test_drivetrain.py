@@ -1,0 +1,157 @@
+"""The co-simulation plant in Python (no FMI): energy balances, closed form, step independence."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from conftest import PLANTS
+from servo_energy.coefficients import move_coefficients, round_trip
+from servo_energy.cycle import CycleSettings, plan_cycle
+from servo_energy.drive.drivetrain import Drivetrain, DrivetrainParameters
+from servo_energy.drive.parameters import record_values
+from servo_energy.energy import move_energy
+from servo_energy.errors import InputError
+from servo_energy.laws import get_law
+from servo_energy.plant_record import load_plant
+
+
+def simulate(kind: str, values: dict, cycle, step: float = 1e-3) -> Drivetrain:  # type: ignore[no-untyped-def,type-arg]
+    plant = Drivetrain(DrivetrainParameters(kind, values))
+    plant.start(*cycle.at_time(0.0)[:3])
+    for n in range(round(cycle.duration / step)):
+        q, v, a, _ = cycle.at_time((n + 1) * step)
+        plant.step(step, q, v, a)
+    return plant
+
+
+def motor_balance(plant: Drivetrain) -> float:
+    e = plant.energy
+    return e.electrical - (
+        e.joule
+        + e.conversion
+        + e.friction
+        + e.brake
+        + e.potential
+        + plant.kinetic_energy
+        + plant.magnetic_energy
+    )
+
+
+def bus_balance(plant: Drivetrain, start_capacitor: float) -> float:
+    e = plant.energy
+    stored = plant.capacitor_energy - start_capacitor
+    return e.grid - (e.rectifier + e.chopper + e.inverter + e.electrical - e.brake_generated + stored)
+
+
+@pytest.mark.parametrize(
+    ("record", "profile", "distance", "duration", "incline"),
+    [
+        ("cartesian_axis", "trapezoidal", 0.25, 1.0, 0.0),
+        ("cartesian_axis", "cycloidal", 0.25, 1.0, 0.2),  # an incline: gravity 185 N, held in the dwells
+        ("servo_bench_direct", "trapezoidal", 100 * math.pi, 2.5, 0.0),
+        ("servo_bench_planetary", "poly345", 100 * math.pi / 3, 4.0, 0.0),
+    ],
+)
+def test_energy_balances_close_and_match_the_closed_form(
+    record, profile, distance, duration, incline
+) -> None:  # type: ignore[no-untyped-def]
+    plant_record = load_plant(PLANTS / f"{record}.toml")
+    values = record_values(plant_record)
+    kind = plant_record.transmission.kind
+    if incline:
+        values["load.incline"] = incline
+    parameters = DrivetrainParameters(kind, values)
+    axis = parameters.axis()
+    law = get_law(profile, round_trip(axis))
+    t1 = duration / 3 if law.has_ramp_times else 0.0
+    cycle = plan_cycle(
+        CycleSettings(profile, distance, duration=duration, t1=t1, dwell=0.3, round_trips=2), axis
+    )
+    start = Drivetrain(parameters).capacitor_energy
+    plant = simulate(kind, values, cycle)
+    e = plant.energy
+    assert abs(motor_balance(plant)) <= 1e-9 * e.electrical
+    assert abs(bus_balance(plant, start)) <= 1e-9 * e.grid
+    # the motor terminals against the closed form, two round trips; on an incline the drive holds
+    # the gravity torque in each of the four dwells: R (tau_g / Kt)^2 per second
+    holding = axis.resistance * (axis.gravity_force * axis.ratio / axis.torque_constant) ** 2
+    expected = 2 * cycle.energy_round_trip + 4 * cycle.dwell * holding
+    assert e.electrical == pytest.approx(expected, rel=2e-4)
+    assert plant.position == pytest.approx(0.0, abs=1e-4 * distance)
+    if incline:
+        # up and down: gravity's work cancels, and the axis held its place during the dwells
+        assert abs(e.potential) <= 1e-6 * e.electrical
+
+
+def test_results_do_not_depend_on_the_communication_step() -> None:
+    record = load_plant(PLANTS / "cartesian_axis.toml")
+    values = record_values(record)
+    cycle = plan_cycle(CycleSettings("trapezoidal", 0.25, duration=0.8, t1=0.2, dwell=0.1), record.axis())
+    energies = [
+        simulate("belt", values, cycle, step).energy.electrical for step in (2e-3, 1e-3, 5e-4, 2.5e-4)
+    ]
+    spread = (max(energies) - min(energies)) / min(energies)
+    assert spread < 5e-4  # documented tolerance: 0.05 % between 0.25 ms and 2 ms
+
+
+def test_brake_power_flows_through_the_bus_and_the_chopper_takes_the_excess() -> None:
+    """Bench Case 1 at T = 2 s: braking 10 N m at 157 rad/s generates 1.5 kW, more than the motor draws."""
+    record = load_plant(PLANTS / "servo_bench_direct.toml")
+    values = record_values(record)
+    cycle = plan_cycle(CycleSettings("trapezoidal", 100 * math.pi, duration=2.0, t1=2 / 3), record.axis())
+    plant = simulate("gear", values, cycle)
+    e = plant.energy
+    assert e.brake == pytest.approx(2 * 10.0 * 100 * math.pi, rel=1e-3)  # T_l U, both moves
+    assert e.brake_generated > 0.9 * e.brake  # less the brake motor's own Joule loss
+    # the grid supplies only what regeneration does not cover
+    motor_dc = e.electrical + e.inverter  # upper bound of what the motor side drew
+    assert e.grid < e.electrical - 0.8 * e.brake_generated
+    assert e.grid == pytest.approx(motor_dc - e.brake_generated + e.chopper + e.rectifier, rel=0.02)
+    assert e.chopper > 0.0  # the capacitor could not hold the surplus
+    slow = simulate(
+        "gear",
+        values,
+        plan_cycle(CycleSettings("trapezoidal", 100 * math.pi, duration=8.0, t1=8 / 3), record.axis()),
+    )
+    assert slow.energy.chopper == 0.0  # at T = 8 s the motor always draws more than the brake gives
+
+
+def test_in_position_the_drive_does_not_hunt() -> None:
+    record = load_plant(PLANTS / "cartesian_axis.toml")
+    values = record_values(record)
+    short = plan_cycle(CycleSettings("trapezoidal", 0.25, duration=1.0, t1=0.3, dwell=0.0), record.axis())
+    long = plan_cycle(CycleSettings("trapezoidal", 0.25, duration=1.0, t1=0.3, dwell=2.0), record.axis())
+    # two seconds more of standstill cost (almost) nothing: no holding current against stiction
+    extra = (
+        simulate("belt", values, long).energy.electrical - simulate("belt", values, short).energy.electrical
+    )
+    assert abs(extra) < 1e-3 * short.energy_round_trip
+
+
+@pytest.mark.parametrize(
+    ("changes", "field"),
+    [
+        ({"motor.inertia": -1.0}, "motor.inertia"),
+        ({"drive.inverter_efficiency": 1.5}, "drive.inverter_efficiency"),
+        ({"dc_bus.chopper_off": 700.0}, "dc_bus.chopper_off"),
+        ({"drive.current_bandwidth": 1e5}, "drive.current_bandwidth"),
+        ({"load.inertia": 1.0}, "load.inertia"),
+        ({"no.such": 1.0}, "no.such"),
+    ],
+)
+def test_invalid_parameters_name_the_variable(changes: dict, field: str) -> None:  # type: ignore[type-arg]
+    values = record_values(load_plant(PLANTS / "cartesian_axis.toml")) | changes
+    with pytest.raises(InputError) as error:
+        Drivetrain(DrivetrainParameters("belt", values))
+    assert error.value.field == field
+
+
+def test_closed_form_of_the_plant_parameters_equals_the_records() -> None:
+    record = load_plant(PLANTS / "servo_bench_planetary.toml")
+    axis = DrivetrainParameters("gear", record_values(record)).axis()
+    move = get_law("trapezoidal").plan(1.0, 3.0, 1.0)
+    assert move_energy(move_coefficients(axis), move) == pytest.approx(
+        move_energy(move_coefficients(record.axis()), move), rel=1e-15
+    )
