@@ -7,7 +7,7 @@ parameters (the same names as the ServoPlant's).  SI units.
 
 from pythonfmu import Fmi2Slave
 
-from servo_energy.cycle import CycleSettings, plan_cycle
+from servo_energy.cycle import CycleSampler, CycleSettings, plan_cycle
 from servo_energy.drive.drivetrain import DrivetrainParameters
 from servo_energy.errors import InputError
 from servo_energy.fmi import slave as fmu
@@ -24,6 +24,7 @@ class TrajectoryPlanner(Fmi2Slave):
         fmu.register(self, PLANNER, self.values)
         self.values["transmission.kind"] = fmu.coordinate(self) or "belt"
         self.cycle = None
+        self.sampler = None
 
     def exit_initialization_mode(self):
         v = self.values
@@ -51,12 +52,11 @@ class TrajectoryPlanner(Fmi2Slave):
         v["planned_t3"] = float(move.t3 or 0.0)
         v["energy_round_trip"] = self.cycle.energy_round_trip
         v["energy_cycle"] = self.cycle.energy_round_trip * self.cycle.round_trips
-        self._publish(0.0)
+        self.sampler = CycleSampler(self.cycle)
+        v["q_ref"], v["v_ref"], v["a_ref"], v["finished"] = self.cycle.at_time(0.0)
 
     def do_step(self, current_time, step_size):
-        self._publish(current_time + step_size)
-        return True
-
-    def _publish(self, time):
         v = self.values
-        v["q_ref"], v["v_ref"], v["a_ref"], v["finished"] = self.cycle.at_time(time)
+        references = self.sampler.sample(current_time + step_size, step_size)
+        v["q_ref"], v["v_ref"], v["a_ref"], v["finished"] = references
+        return True

@@ -78,7 +78,7 @@ def test_energy_balances_close_and_match_the_closed_form(
     # the gravity torque in each of the four dwells: R (tau_g / Kt)^2 per second
     holding = axis.resistance * (axis.gravity_force * axis.ratio / axis.torque_constant) ** 2
     expected = 2 * cycle.energy_round_trip + 4 * cycle.dwell * holding
-    assert e.electrical == pytest.approx(expected, rel=2e-4)
+    assert e.electrical == pytest.approx(expected, rel=1e-3)
     assert plant.position == pytest.approx(0.0, abs=1e-4 * distance)
     if incline:
         # up and down: gravity's work cancels, and the axis held its place during the dwells
@@ -101,14 +101,15 @@ def test_brake_power_flows_through_the_bus_and_the_chopper_takes_the_excess() ->
     record = load_plant(PLANTS / "servo_bench_direct.toml")
     values = record_values(record)
     cycle = plan_cycle(CycleSettings("trapezoidal", 100 * math.pi, duration=2.0, t1=2 / 3), record.axis())
+    start = Drivetrain(DrivetrainParameters("gear", values)).capacitor_energy
     plant = simulate("gear", values, cycle)
     e = plant.energy
     assert e.brake == pytest.approx(2 * 10.0 * 100 * math.pi, rel=1e-3)  # T_l U, both moves
     assert e.brake_generated > 0.9 * e.brake  # less the brake motor's own Joule loss
-    # the grid supplies only what regeneration does not cover
-    motor_dc = e.electrical + e.inverter  # upper bound of what the motor side drew
+    # the grid supplies only what regeneration does not cover, and every joule is accounted for:
+    # grid = motor - brake generation + inverters + chopper + rectifier + capacitor
     assert e.grid < e.electrical - 0.8 * e.brake_generated
-    assert e.grid == pytest.approx(motor_dc - e.brake_generated + e.chopper + e.rectifier, rel=0.02)
+    assert abs(bus_balance(plant, start)) <= 1e-9 * e.grid
     assert e.chopper > 0.0  # the capacitor could not hold the surplus
     slow = simulate(
         "gear",

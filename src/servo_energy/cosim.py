@@ -17,14 +17,14 @@ import contextlib
 import math
 import shutil
 import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 
 from ._types import FloatArray
 
@@ -109,6 +109,30 @@ class _Instance:
         except KeyError:
             raise KeyError(f"{self.name} has no variable {name!r}") from None
 
+    def reader(self, refs: list[int]) -> Callable[[], list[float]]:
+        """A fast ``getReal(refs)``: the ctypes arrays are built once."""
+        count = len(refs)
+        vr, buffer = (fmi2ValueReference * count)(*refs), (fmi2Real * count)()
+        call, component = self.slave.fmi2GetReal, self.slave.component
+
+        def read() -> list[float]:
+            call(component, vr, count, buffer)
+            values: list[float] = buffer[:]
+            return values
+
+        return read
+
+    def writer(self, refs: list[int]) -> Callable[[list[float]], None]:
+        """A fast ``setReal(refs, values)``: the reference array is built once."""
+        count = len(refs)
+        vr, array = (fmi2ValueReference * count)(*refs), fmi2Real * count
+        call, component = self.slave.fmi2SetReal, self.slave.component
+
+        def write(values: list[float]) -> None:
+            call(component, vr, count, array(*values))
+
+        return write
+
     def set_parameters(self) -> None:
         by_type: dict[str, tuple[list[int], list[Any]]] = {}
         for name, value in self.parameters.items():
@@ -165,43 +189,46 @@ class Master:
             instance.slave.enterInitializationMode()
             instance.set_parameters()
         order = list(by_name.values())
-        # per target: (refs to set) fed from (source instance, refs to get); per instance: record refs
-        feeds: dict[str, list[tuple[_Instance, list[int], list[int]]]] = {}
-        for target in order:
-            groups: dict[str, tuple[list[int], list[int]]] = {}
-            for c in self.connections:
-                if c.target == target.name:
-                    outs, ins = groups.setdefault(c.source, ([], []))
-                    outs.append(by_name[c.source].reference(c.output))
-                    ins.append(target.reference(c.input))
-            feeds[target.name] = [(by_name[s], o, i) for s, (o, i) in groups.items()]
-        recorded = {i.name: [n for (c, n) in self.record if c == i.name] for i in order}
-        record_refs = {name: [by_name[name].reference(v) for v in names] for name, names in recorded.items()}
+        # per instance: the outputs read once per step (for connections and the record) ...
+        reads: dict[str, list[str]] = {i.name: [] for i in order}
+        for component, name in [(c.source, c.output) for c in self.connections] + self.record:
+            if name not in reads[component]:
+                reads[component].append(name)
+        read_refs = {n: [by_name[n].reference(v) for v in names] for n, names in reads.items()}
+        # ... and the inputs set from them: (input refs, [(source, position in its read list)])
+        feeds: dict[str, tuple[list[int], list[tuple[str, int]]]] = {i.name: ([], []) for i in order}
+        for c in self.connections:
+            refs, sources = feeds[c.target]
+            refs.append(by_name[c.target].reference(c.input))
+            sources.append((c.source, reads[c.source].index(c.output)))
         steps = int(round((stop - start) / self.step))
         columns = {f"{c}.{n}": np.empty(steps + 1) for c, n in self.record}
+        slots = [(f"{c}.{n}", c, reads[c].index(n)) for c, n in self.record]
+        values: dict[str, list[float]] = {}
+        readers = {i.name: i.reader(read_refs[i.name]) for i in order if read_refs[i.name]}
+        writers = {i.name: i.writer(feeds[i.name][0]) for i in order if feeds[i.name][0]}
 
-        def transfer(target: _Instance) -> None:
-            for source, outs, ins in feeds[target.name]:
-                target.slave.setReal(ins, source.slave.getReal(outs))
+        def advance(instance: _Instance, t: float | None) -> None:
+            name = instance.name
+            if name in writers:
+                writers[name]([values[s][k] for s, k in feeds[name][1]])
+            if t is None:
+                instance.slave.exitInitializationMode()
+            else:
+                instance.slave.fmi2DoStep(instance.slave.component, t, self.step, 1)
+            values[name] = readers[name]() if name in readers else []
 
         def sample(row: int) -> None:
-            for instance in order:
-                refs = record_refs[instance.name]
-                if refs:
-                    for name, value in zip(
-                        recorded[instance.name], instance.slave.getReal(refs), strict=True
-                    ):
-                        columns[f"{instance.name}.{name}"][row] = value
+            for column, component, k in slots:
+                columns[column][row] = values[component][k]
 
         for instance in order:  # initial values flow in order, as the steps do
-            transfer(instance)
-            instance.slave.exitInitializationMode()
+            advance(instance, None)
         sample(0)
         for n in range(steps):
             t = start + n * self.step
             for instance in order:
-                transfer(instance)
-                instance.slave.doStep(currentCommunicationPoint=t, communicationStepSize=self.step)
+                advance(instance, t)
             sample(n + 1)
         time: FloatArray = start + self.step * np.arange(steps + 1, dtype=float)
         return Trace(time=time, signals=columns)

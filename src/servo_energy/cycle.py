@@ -18,6 +18,10 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
+import numpy as np
+from numpy.typing import NDArray
+
+from ._types import FloatArray
 from .coefficients import round_trip
 from .energy import move_energy
 from .errors import InputError
@@ -25,7 +29,7 @@ from .laws import Move, get_law
 from .optimize import optimize
 from .plant import AxisModel
 
-__all__ = ["Cycle", "CycleSettings", "Timing", "plan_cycle"]
+__all__ = ["Cycle", "CycleSampler", "CycleSettings", "Timing", "plan_cycle"]
 
 Timing = Literal["given", "T", "t1", "both"]
 TIMINGS: tuple[Timing, ...] = ("given", "T", "t1", "both")
@@ -78,22 +82,51 @@ class Cycle:
         """The whole cycle, s."""
         return self.round_trips * self.period
 
+    def at_times(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_]]:
+        """``(q_ref, v_ref, a_ref, finished)`` at the times ``times`` (s), vectorised."""
+        duration, distance = float(self.move.duration), float(self.move.distance)
+        tau = times - np.floor(times / self.period) * self.period
+        back = tau - duration - self.dwell
+        forward = self.move.at_time(tau)  # the move holds q = L, v = a = 0 after T
+        backward = self.move.at_time(back)
+        returning = back >= 0.0
+        moving = ~(returning & (back >= duration)) & ~(~returning & (tau >= duration))
+        finished = times >= self.duration
+        keep = moving & ~finished
+        q = np.where(returning, distance - backward.q, forward.q)
+        q = np.where(finished | (returning & (back >= duration)), 0.0, q)
+        v = np.where(returning, -backward.v, forward.v) * keep
+        a = np.where(returning, -backward.a, forward.a) * keep
+        return q, v, a, finished
+
     def at_time(self, t: float) -> tuple[float, float, float, bool]:
         """``(q_ref, v_ref, a_ref, finished)`` at time ``t`` (s)."""
-        if t >= self.duration:
-            return 0.0, 0.0, 0.0, True
-        duration = float(self.move.duration)
-        tau = t - math.floor(t / self.period) * self.period
-        if tau < duration:
-            kin = self.move.at_time(tau)
-            return float(kin.q), float(kin.v), float(kin.a), False
-        if tau < duration + self.dwell:
-            return float(self.move.distance), 0.0, 0.0, False
-        back = tau - duration - self.dwell
-        if back < duration:
-            kin = self.move.at_time(back)
-            return float(self.move.distance) - float(kin.q), -float(kin.v), -float(kin.a), False
-        return 0.0, 0.0, 0.0, False
+        q, v, a, finished = self.at_times(np.array([t], dtype=float))
+        return float(q[0]), float(v[0]), float(a[0]), bool(finished[0])
+
+
+class CycleSampler:
+    """A cycle sampled on a communication grid, evaluated ahead in blocks (the same formula).
+
+    ``sample(t)`` returns ``Cycle.at_time(t)``; when ``t`` continues the grid of the
+    last block it is a lookup, otherwise a new block starts at ``t``.
+    """
+
+    def __init__(self, cycle: Cycle, block: int = 1024) -> None:
+        self.cycle, self.block = cycle, block
+        self._start, self._step = math.nan, math.nan
+        self._values: tuple[list[float], list[float], list[float], list[bool]] = ([], [], [], [])
+
+    def sample(self, t: float, step: float) -> tuple[float, float, float, bool]:
+        """The references at ``t``, assuming later samples follow every ``step`` seconds."""
+        k = round((t - self._start) / self._step) if step == self._step else -1
+        if not (0 <= k < self.block and abs(self._start + k * self._step - t) <= 1e-9 * max(step, abs(t))):
+            self._start, self._step, k = t, step, 0
+            times = t + step * np.arange(self.block, dtype=float)
+            q, v, a, finished = self.cycle.at_times(times)
+            self._values = (q.tolist(), v.tolist(), a.tolist(), finished.tolist())
+        q_list, v_list, a_list, done = self._values
+        return q_list[k], v_list[k], a_list[k], done[k]
 
 
 def plan_cycle(settings: CycleSettings, axis: AxisModel) -> Cycle:

@@ -279,95 +279,113 @@ class Drivetrain:
         """
         count = max(1, round(step / self.substep))
         h = step / count
-        s, e, w, bus = self.state, self.energy, self.winding, self.bus
-        fr, drive, kr = self.friction, self.drive, self.ratio
-        r, ind, kt, ke, jm, b = (
-            w.resistance,
-            w.inductance,
-            w.torque_constant,
-            w.back_emf_constant,
-            self.inertia,
-            fr.viscous,
+        s, e, w, drive, kr = self.state, self.energy, self.winding, self.drive, self.ratio
+        r, ind, kt, ke, jm = w.resistance, w.inductance, w.torque_constant, w.back_emf_constant, self.inertia
+        b, gravity, breakaway, share = (
+            self.friction.viscous,
+            self.friction.gravity,
+            self.friction.breakaway,
+            self.friction.brake_share,
         )
+        limit, max_speed, position_gain = drive.current_limit, drive.max_speed, drive.position_gain
+        brake_motor, inverter = self.brake_motor, self.inverter
         # position loop at the communication rate, on the reference at the step's start
-        error = s.q_ref - kr * s.angle
+        angle = s.angle
+        error = s.q_ref - kr * angle
         at_rest = v_ref == 0.0 and a_ref == 0.0 and s.v_ref == 0.0 and s.a_ref == 0.0
-        holding = at_rest and abs(q_ref - kr * s.angle) <= drive.position_window
+        holding = at_rest and abs(q_ref - kr * angle) <= drive.position_window
         mean_acceleration = (v_ref - s.v_ref) / step
         v_start = s.v_ref
         s.q_ref, s.v_ref, s.a_ref = q_ref, v_ref, a_ref
-        if holding:
-            s.speed_integral = 0.0  # in position: hold with the feed-forward, do not hunt
+        speed_integral = 0.0 if holding else s.speed_integral  # in position: hold, do not hunt
+        current_integral, current, speed = s.current_integral, s.current, s.speed
         kp_w, ki_w = jm * drive.speed_bandwidth, drive.speed_bandwidth / 4.0
         kp_i, ki_i = ind * drive.current_bandwidth, r / ind
-        # midpoint system matrix: [[a11, a12], [a21, a22]] (i1, w1)
-        a11, a12 = ind / h + 0.5 * r, 0.5 * ke
-        a21, a22 = -0.5 * kt, jm / h + 0.5 * b
+        # midpoint system matrix [[a11, a12], [a21, a22]] for (i1, w1), and its right-hand sides
+        a11, a12, a21, a22 = ind / h + 0.5 * r, 0.5 * ke, -0.5 * kt, jm / h + 0.5 * b
         det = a11 * a22 - a12 * a21
-        powers = [0.0, 0.0, 0.0, 0.0]  # motor, brake generation, grid, chopper (energy over the step)
+        c_i, c_w = ind / h - 0.5 * r, jm / h - 0.5 * b
+        tau_inertia = jm * mean_acceleration / kr
+        # energy over the step, J
+        electrical = joule = conversion = friction = brake = potential = generated_sum = brake_joule_sum = 0.0
+        inverter_loss = grid_sum = rectifier = chopper = 0.0
+        u = s.voltage
         for k in range(count):
-            i0, w0 = s.current, s.speed
+            i0, w0 = current, speed
             v_cmd = v_start + mean_acceleration * (k + 0.5) * h
             direction = (v_cmd > 0.0) - (v_cmd < 0.0)
-            tau_ff = jm * mean_acceleration / kr + b * v_cmd / kr + fr.breakaway * direction + fr.gravity
-            if holding:
-                w_star = 0.0
-            else:
-                w_star = max(
-                    -drive.max_speed, min(drive.max_speed, (v_cmd + drive.position_gain * error) / kr)
-                )
+            tau_ff = tau_inertia + b * v_cmd / kr + breakaway * direction + gravity
+            w_star = 0.0 if holding else max(-max_speed, min(max_speed, (v_cmd + position_gain * error) / kr))
             # speed PI -> current command
             e_w = w_star - w0
-            i_cmd = (tau_ff + kp_w * (e_w + ki_w * (s.speed_integral + e_w * h))) / kt
-            if abs(i_cmd) < drive.current_limit:
-                s.speed_integral += e_w * h
+            i_cmd = (tau_ff + kp_w * (e_w + ki_w * (speed_integral + e_w * h))) / kt
+            if abs(i_cmd) < limit:
+                speed_integral += e_w * h
             else:
-                i_cmd = math.copysign(drive.current_limit, i_cmd)
+                i_cmd = math.copysign(limit, i_cmd)
             # current PI -> voltage, limited by the bus
             e_i = i_cmd - i0
-            u = r * i_cmd + ke * w0 + kp_i * (e_i + ki_i * (s.current_integral + e_i * h))
+            u = r * i_cmd + ke * w0 + kp_i * (e_i + ki_i * (current_integral + e_i * h))
             if abs(u) < s.bus_voltage:
-                s.current_integral += e_i * h
+                current_integral += e_i * h
             else:
                 u = math.copysign(s.bus_voltage, u)
-            r1 = (ind / h - 0.5 * r) * i0 - 0.5 * ke * w0 + u
-            r2 = 0.5 * kt * i0 + (jm / h - 0.5 * b) * w0 - fr.gravity
-            i1, w1, tau_c = self._solve(a11, a12, a21, a22, det, r1, r2, w0)
+            r1 = c_i * i0 - a12 * w0 + u
+            r2 = -a21 * i0 + c_w * w0 - gravity
+            i1, w1, tau_c = self._solve(a11, a12, a21, a22, det, r1, r2, w0, breakaway)
             im, wm = 0.5 * (i0 + i1), 0.5 * (w0 + w1)
-            s.current, s.speed, s.angle = i1, w1, s.angle + h * wm
+            current, speed, angle = i1, w1, angle + h * wm
             # motor-side energy terms (exact for the midpoint rule)
-            brake_torque = tau_c * fr.brake_share
-            e.electrical += h * u * im
-            e.joule += h * r * im * im
-            e.conversion += h * (ke - kt) * wm * im
-            e.friction += h * (b * wm * wm + (tau_c - brake_torque) * wm)
-            e.brake += h * brake_torque * wm
-            e.potential += h * fr.gravity * wm
-            i_brake = self.brake_motor.current(brake_torque)
-            brake_joule = self.brake_motor.resistance * i_brake * i_brake
-            generated = brake_torque * wm - brake_joule
-            e.brake_generated += h * generated
-            e.brake_joule += h * brake_joule
-            # shared DC bus
+            brake_torque = tau_c * share
             motor_ac = u * im
-            load = self.inverter.dc_power(motor_ac) + self.inverter.dc_power(-generated)
+            electrical += h * motor_ac
+            joule += h * r * im * im
+            conversion += h * (ke - kt) * wm * im
+            friction += h * (b * wm * wm + (tau_c - brake_torque) * wm)
+            brake += h * brake_torque * wm
+            potential += h * gravity * wm
+            i_brake = brake_motor.current(brake_torque)
+            brake_joule = brake_motor.resistance * i_brake * i_brake
+            generated = brake_torque * wm - brake_joule
+            generated_sum += h * generated
+            brake_joule_sum += h * brake_joule
+            # shared DC bus
+            load = inverter.dc_power(motor_ac) + inverter.dc_power(-generated)
             v_mid, grid, chop = self._bus_step(h, load)
-            e.inverter += h * (load - motor_ac + generated)
-            e.grid += h * grid
-            e.rectifier += h * (grid - v_mid * bus.rectifier_current(v_mid))
-            e.chopper += h * chop
-            powers[0] += h * motor_ac
-            powers[1] += h * generated
-            powers[2] += h * grid
-            powers[3] += h * chop
-            s.voltage = u
-        s.motor_power, s.brake_power, s.grid_power, s.chopper_power = (p / step for p in powers)
+            inverter_loss += h * (load - motor_ac + generated)
+            grid_sum += h * grid
+            rectifier += h * (grid - v_mid * self.bus.rectifier_current(v_mid))
+            chopper += h * chop
+        s.current, s.speed, s.angle, s.voltage = current, speed, angle, u
+        s.speed_integral, s.current_integral = speed_integral, current_integral
+        e.electrical += electrical
+        e.joule += joule
+        e.conversion += conversion
+        e.friction += friction
+        e.brake += brake
+        e.potential += potential
+        e.brake_generated += generated_sum
+        e.brake_joule += brake_joule_sum
+        e.inverter += inverter_loss
+        e.grid += grid_sum
+        e.rectifier += rectifier
+        e.chopper += chopper
+        s.motor_power, s.brake_power = electrical / step, generated_sum / step
+        s.grid_power, s.chopper_power = grid_sum / step, chopper / step
 
+    @staticmethod
     def _solve(
-        self, a11: float, a12: float, a21: float, a22: float, det: float, r1: float, r2: float, w0: float
+        a11: float,
+        a12: float,
+        a21: float,
+        a22: float,
+        det: float,
+        r1: float,
+        r2: float,
+        w0: float,
+        breakaway: float,
     ) -> tuple[float, float, float]:
         """``(i1, w1, tau_c)``: the midpoint step with sticking Coulomb + brake torque ``tau_c``."""
-        breakaway = self.friction.breakaway
 
         def moving(sign: float) -> tuple[float, float]:
             rhs2 = r2 - sign * breakaway
