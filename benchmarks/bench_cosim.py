@@ -36,13 +36,25 @@ STOP = CYCLE.duration
 
 def with_fmi(fmus: Path) -> float:
     paths = fmu_paths(fmus, "belt")
-    planner = {"profile": SETTINGS.profile, "distance": 0.25, "T": 1.4, "t1": 1.4 / 3, "dwell": 0.2,
-               "round_trips": 1, **VALUES}
+    planner = {
+        "profile": SETTINGS.profile,
+        "distance": 0.25,
+        "T": 1.4,
+        "t1": 1.4 / 3,
+        "dwell": 0.2,
+        "round_trips": 1,
+        **VALUES,
+    }
     master = Master(
-        [Component("planner", paths["TrajectoryPlanner"], planner), Component("plant", paths["ServoPlant"], VALUES),
-         Component("meter", paths["EnergyMeter"], {})],
-        [*(Connection("planner", r, "plant", r) for r in ("q_ref", "v_ref", "a_ref")),
-         Connection("plant", "motor_power", "meter", "power_in")],
+        [
+            Component("planner", paths["TrajectoryPlanner"], planner),
+            Component("plant", paths["ServoPlant"], VALUES),
+            Component("meter", paths["EnergyMeter"], {}),
+        ],
+        [
+            *(Connection("planner", r, "plant", r) for r in ("q_ref", "v_ref", "a_ref")),
+            Connection("plant", "motor_power", "meter", "power_in"),
+        ],
         record=[("meter", "energy")],
         step=STEP,
     )
@@ -79,10 +91,14 @@ def main() -> None:
     steps = round(STOP / STEP)
     print(f"| {STOP:.2f} s simulated at 1 ms ({steps} steps) | wall / s | real-time factor | us per step |")
     print("|---|---|---|---|")
-    print(f"| three FMUs (fmpy FMU2Slave) | {fmi_seconds:.3f} | {STOP / fmi_seconds:.1f}x | "
-          f"{1e6 * fmi_seconds / steps:.0f} |")
-    print(f"| same components in Python, no FMI | {py_seconds:.3f} | {STOP / py_seconds:.1f}x | "
-          f"{1e6 * py_seconds / steps:.0f} |")
+    print(
+        f"| three FMUs (fmpy FMU2Slave) | {fmi_seconds:.3f} | {STOP / fmi_seconds:.1f}x | "
+        f"{1e6 * fmi_seconds / steps:.0f} |"
+    )
+    print(
+        f"| same components in Python, no FMI | {py_seconds:.3f} | {STOP / py_seconds:.1f}x | "
+        f"{1e6 * py_seconds / steps:.0f} |"
+    )
     print(f"\nFMI overhead: {fmi_seconds / py_seconds:.2f}x; energy {fmi_energy:.6f} J in both.")
 
 
