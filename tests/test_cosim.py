@@ -43,6 +43,7 @@ def test_ten_round_trips_cost_ten_times_one(fmus: Path) -> None:
     point = scenario.points()[7]  # T = 1.4 s, the optimum
     one = run_point(scenario.with_round_trips(1), point, fmus)
     ten = run_point(scenario, point, fmus)  # the shipped scenario: 10 round trips
+    assert max(one.balance_residual, ten.balance_residual) <= 1e-6
     assert ten.energy_cosim == pytest.approx(one.energy_cosim, rel=1e-3)  # both per round trip
 
 
@@ -52,6 +53,7 @@ def test_bench_brake_energy_flows_through_the_shared_bus(fmus: Path) -> None:
     resistance, torque_constant = 0.26 / np.sqrt(2), 1.46  # the brake motor is the bench's second BMD 170
     for point in (fast, slow):
         trace = point.trace
+        assert point.balance_residual <= 1e-6
         # the brake motor turns T_l U of work per move into electricity, less its own winding loss
         brake_joule = resistance * (10.0 / torque_constant) ** 2 * 2 * point.point.duration
         assert point.energy_brake_generated == pytest.approx(2 * 10.0 * 100 * np.pi - brake_joule, rel=2e-3)
@@ -77,6 +79,7 @@ def test_ssp_package_runs_in_fmpy_and_matches_our_master(fmus: Path, tmp_path: P
         names = set(archive.namelist())
     assert {"SystemStructure.ssd", "resources/parameters.ssv", "resources/ServoPlant.fmu"} <= names
     ours = run_point(scenario, point, fmus)
+    assert ours.balance_residual <= 1e-6
     # fmpy's simulate_ssp applies only a given parameter set, and only non-String values: the
     # Strings (profile "trapezoidal", timing "given", kind "belt") are the FMUs' defaults here
     parameters = read_ssv(str(package), resource="resources/parameters.ssv")
