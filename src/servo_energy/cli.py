@@ -12,7 +12,7 @@ import json
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from . import __version__
 from .coefficients import round_trip
@@ -23,6 +23,11 @@ from .optimize import MODES, optimize
 from .output import optimum_record, print_records, report_record, reproduction_records
 from .plant_record import load_plant
 from .reproduction import default_plants_dir, reproduce
+
+if TYPE_CHECKING:
+    from .rerun_log import RerunStream
+    from .scenario import Scenario
+    from .sweep import PointResult
 
 __all__ = ["main"]
 
@@ -77,6 +82,13 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, help="write result.json, points.csv and traces/ here")
     run.add_argument("--fmus", type=Path, default=DEFAULT_FMUS, help="built FMUs (built here when missing)")
     run.add_argument("--round-trips", type=int, help="override the scenario's number of round trips")
+    run.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
+    run.add_argument("--scheduler", help="address of a Dask distributed scheduler, e.g. tcp://host:8786")
+    run.add_argument("--resume", action="store_true", help="with --out: keep finished points, run the rest")
+    run.add_argument(
+        "--rerun", nargs="+", metavar="MODE", help="stream traces to Rerun: spawn | save PATH.rrd | serve"
+    )
+    run.add_argument("--viz", type=Path, help="blueprint file (default: viz/blueprint.py)")
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.set_defaults(run=_run)
 
@@ -147,25 +159,66 @@ def _build_fmus(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _run(args: argparse.Namespace) -> dict[str, Any]:
+    from .progress import Progress
     from .scenario import load_scenario
-    from .sweep import run_scenario, write_results
+    from .store import PointStore
+    from .sweep import run_scenario
 
     scenario = load_scenario(args.scenario)
     if args.round_trips is not None:
         scenario = scenario.with_round_trips(args.round_trips)
+    if args.workers < 1:
+        raise InputError("--workers", args.workers, "must be >= 1")
+    if args.resume and args.out is None:
+        raise InputError("--resume", True, "needs --out, the folder of the interrupted run")
     if args.out is not None and args.out.exists() and not args.out.is_dir():
         raise InputError("--out", str(args.out), "exists and is not a folder")
+    viewer = _viewer(args, scenario)  # before any work: a bad --rerun is refused at once
     fmus = _fmus(args.fmus, args.json)
-    total = len(scenario.values)
-
-    def progress(result) -> None:  # type: ignore[no-untyped-def]
-        if not args.json:
-            print(f"  point {result.point.index + 1}/{total} {result.point.label} s done", file=sys.stderr)
-
-    result = run_scenario(scenario, fmus, progress)
+    store = None
+    done = {}
     if args.out is not None:
-        write_results(result, args.out)
+        store = PointStore(args.out, scenario)
+        store.open(resume=args.resume)
+        done = store.completed() if args.resume else {}
+    bar = Progress(len(scenario.values), enabled=sys.stderr.isatty() and not args.json)
+    for _ in done:
+        bar.advance("(kept)")
+
+    def finished(point: PointResult) -> None:
+        if store is not None:
+            store.save(point)
+        if viewer is not None:
+            viewer.point(point)
+
+    result = run_scenario(
+        scenario,
+        fmus,
+        lambda r: bar.advance(r.point.label),
+        workers=args.workers,
+        scheduler=args.scheduler,
+        done=done,
+        finished=finished,
+    )
+    if store is not None:
+        store.finish(result)
+    if viewer is not None:
+        for kept in done.values():
+            viewer.point(kept)
+        viewer.close(result)
     return result.record()
+
+
+def _viewer(args: argparse.Namespace, scenario: Scenario) -> RerunStream | None:
+    """The Rerun stream of ``--rerun``, or None."""
+    if args.rerun is None:
+        return None
+    from .rerun_log import RerunStream
+
+    mode, *rest = args.rerun
+    if len(rest) > (1 if mode == "save" else 0):
+        raise InputError("--rerun", " ".join(args.rerun), "takes spawn, save PATH.rrd or serve")
+    return RerunStream(scenario, mode, Path(rest[0]) if rest else None, args.viz, announce=not args.json)
 
 
 def _export_ssp(args: argparse.Namespace) -> dict[str, Any]:

@@ -2,16 +2,11 @@
 
 Per point, energies are per round trip (J): the motor-terminal meter's net
 energy and its Eq. (11) consumed energy, the grid meter's energy, beside the
-closed form the planner predicts.  Results and traces are written atomically.
+closed form the planner predicts.  Output folders: :mod:`servo_energy.store`.
 """
 
 from __future__ import annotations
 
-import csv
-import json
-import os
-import shutil
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +19,7 @@ from .drive.parameters import record_values
 from .fmi.build import fmu_paths
 from .scenario import Scenario, SweepPoint
 
-__all__ = ["PointResult", "SweepResult", "run_scenario", "system", "write_results"]
+__all__ = ["PointResult", "SweepResult", "run_point", "run_scenario", "system"]
 
 REFERENCES = ("q_ref", "v_ref", "a_ref")
 METERS = {"motor_meter": "motor_power", "grid_meter": "grid_power", "brake_meter": "brake_power"}
@@ -180,46 +175,29 @@ def run_point(scenario: Scenario, point: SweepPoint, fmus: Path) -> PointResult:
 
 
 def run_scenario(
-    scenario: Scenario, fmus: Path, progress: Callable[[PointResult], None] | None = None
+    scenario: Scenario,
+    fmus: Path,
+    progress: Callable[[PointResult], None] | None = None,
+    *,
+    workers: int = 1,
+    scheduler: str | None = None,
+    done: dict[int, PointResult] | None = None,
+    finished: Callable[[PointResult], None] | None = None,
 ) -> SweepResult:
-    """Co-simulate every point of ``scenario`` in order."""
-    results = []
-    for point in scenario.points():
-        result = run_point(scenario, point, fmus)
-        results.append(result)
+    """Co-simulate every point of ``scenario`` not already in ``done``.
+
+    ``workers`` > 1 runs points in local worker processes, ``scheduler`` on a
+    Dask cluster (see :mod:`servo_energy.parallel`); ``finished`` is called with
+    each new point as it completes (e.g. to store it), then ``progress``.
+    """
+    from .parallel import run_points
+
+    results = dict(done or {})
+    missing = [p for p in scenario.points() if p.index not in results]
+    for result in run_points(scenario, missing, fmus, workers=workers, scheduler=scheduler):
+        results[result.point.index] = result
+        if finished is not None:
+            finished(result)
         if progress is not None:
             progress(result)
-    return SweepResult(scenario, results)
-
-
-def write_results(result: SweepResult, out: Path) -> None:
-    """Write ``result.json``, ``points.csv`` and ``traces/<point>.npz`` to ``out``, atomically.
-
-    Everything is written to a sibling temporary folder first, which then
-    replaces ``out``: a failure leaves ``out`` as it was.
-    """
-    out = out.resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        record = result.record()
-        (staging / "result.json").write_text(json.dumps(record, indent=2) + "\n")
-        with (staging / "points.csv").open("w", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=list(record["points"][0]))
-            writer.writeheader()
-            writer.writerows(record["points"])
-        traces = staging / "traces"
-        traces.mkdir()
-        for r in result.points:
-            arrays = {"time": r.trace.time, **r.trace.signals}
-            np.savez_compressed(traces / f"{r.point.index:03d}_{r.point.label}.npz", **arrays)  # type: ignore[arg-type]
-        if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
-            os.replace(out, old / out.name)
-            os.replace(staging, out)
-            shutil.rmtree(old)
-        else:
-            os.replace(staging, out)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
+    return SweepResult(scenario, [results[k] for k in sorted(results)])

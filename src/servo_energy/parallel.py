@@ -1,0 +1,67 @@
+"""Where sweep points run: in this process, in local worker processes, or on a Dask cluster.
+
+Each point is independent (its own FMU instances), so the backends only differ
+in where :func:`servo_energy.sweep.run_point` is called; results are identical
+point by point.  Worker processes are *spawned*, not forked: pythonfmu's
+library must not be inherited half-initialised.  On a Dask cluster the FMU
+folder must be readable by the workers (a shared file system).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections.abc import Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+from .scenario import Scenario, SweepPoint
+from .sweep import PointResult, run_point
+
+__all__ = ["run_points"]
+
+
+def run_points(
+    scenario: Scenario,
+    points: Sequence[SweepPoint],
+    fmus: Path,
+    *,
+    workers: int = 1,
+    scheduler: str | None = None,
+) -> Iterator[PointResult]:
+    """Co-simulate ``points``, yielding each result as it finishes (in any order)."""
+    if scheduler is not None:
+        yield from _dask(scenario, points, fmus, scheduler)
+    elif workers > 1:
+        yield from _processes(scenario, points, fmus, workers)
+    else:
+        for point in points:
+            yield run_point(scenario, point, fmus)
+
+
+def _processes(
+    scenario: Scenario, points: Sequence[SweepPoint], fmus: Path, workers: int
+) -> Iterator[PointResult]:
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        futures = [pool.submit(run_point, scenario, point, fmus) for point in points]
+        try:
+            for future in as_completed(futures):
+                yield future.result()
+        finally:
+            for future in futures:
+                future.cancel()
+
+
+def _dask(
+    scenario: Scenario, points: Sequence[SweepPoint], fmus: Path, address: str
+) -> Iterator[PointResult]:
+    from distributed import Client
+    from distributed import as_completed as dask_completed
+
+    with Client(address) as client:  # type: ignore[no-untyped-call]
+        futures = [client.submit(run_point, scenario, point, fmus, pure=False) for point in points]
+        try:
+            for future in dask_completed(futures):  # type: ignore[no-untyped-call]
+                yield future.result()
+        finally:
+            client.cancel(futures)

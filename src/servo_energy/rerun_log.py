@@ -1,0 +1,165 @@
+"""Stream a sweep to Rerun: per point, position, speed, current, voltage, powers, bus, energy.
+
+Entity paths read as sentences: ``/<point>/position/reference``, ``/<point>/power/grid``,
+``/<point>/energy/motor``, with ``<point>`` like ``T_1.4s``; the sweep's energy against the
+swept variable is ``/sweep/energy/{closed_form,cosim,consumed}`` on a timeline named after it.
+Series styles and each point's static facts (plant, planned timing, closed-form energy) are
+logged once, as static; the samples go in bulk through ``send_columns`` on ``sim_time``.
+The blueprint comes from ``viz/blueprint.py`` (see :func:`load_blueprint`).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from .errors import InputError
+from .scenario import Scenario, SweepPoint
+from .sweep import PointResult
+
+__all__ = ["SIGNALS", "entity", "load_blueprint", "log_point", "log_summary", "open_recording"]
+
+# (group, name, trace signal, colour): /<point>/<group>/<name>
+SIGNALS: tuple[tuple[str, str, str, tuple[int, int, int]], ...] = (
+    ("position", "reference", "planner.q_ref", (120, 120, 120)),
+    ("position", "actual", "plant.q", (31, 119, 180)),
+    ("speed", "reference", "planner.v_ref", (120, 120, 120)),
+    ("speed", "actual", "plant.v", (31, 119, 180)),
+    ("motor", "current", "plant.motor_current", (214, 39, 40)),
+    ("motor", "voltage", "plant.motor_voltage", (148, 103, 189)),
+    ("power", "motor", "plant.motor_power", (214, 39, 40)),
+    ("power", "brake", "plant.brake_power", (44, 160, 44)),
+    ("power", "grid", "plant.grid_power", (255, 127, 14)),
+    ("power", "chopper", "plant.chopper_power", (140, 86, 75)),
+    ("dc_bus", "voltage", "plant.dc_bus_voltage", (148, 103, 189)),
+    ("energy", "motor", "motor_meter.energy", (214, 39, 40)),
+    ("energy", "consumed", "motor_meter.energy_consumed", (227, 119, 194)),
+    ("energy", "grid", "grid_meter.energy", (255, 127, 14)),
+)
+GROUPS = tuple(dict.fromkeys(group for group, *_ in SIGNALS))
+SUMMARY = (("closed_form", (120, 120, 120)), ("cosim", (31, 119, 180)), ("consumed", (227, 119, 194)))
+
+
+def entity(point: SweepPoint) -> str:
+    """The entity path part of a sweep point, e.g. ``T_1.4s`` or ``t1_0.325s``."""
+    value = point.duration if point.varied == "T" else point.t1
+    return f"{point.varied}_{value:.6g}s"
+
+
+def open_recording(mode: str, path: Path | None, application: str = "servo_energy") -> rr.RecordingStream:
+    """A recording that spawns a viewer, saves to ``path`` (.rrd), or is served (gRPC + web viewer)."""
+    recording = rr.RecordingStream(application)
+    if mode == "spawn":
+        recording.spawn()
+    elif mode == "save":
+        if path is None or path.suffix != ".rrd":
+            raise InputError("--rerun save", str(path), "needs a file name ending in .rrd")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        recording.save(path)
+    elif mode == "serve":
+        url = recording.serve_grpc()
+        rr.serve_web_viewer(connect_to=url)
+    else:
+        raise InputError("--rerun", mode, "must be spawn, save PATH.rrd or serve")
+    return recording
+
+
+def log_point(recording: rr.RecordingStream, scenario: Scenario, result: PointResult) -> None:
+    """One sweep point: its static facts and styles once, then every signal in bulk."""
+    root = f"/{entity(result.point)}"
+    p = result.point
+    facts = (
+        f"plant: {scenario.plant.name}\n\nprofile: {scenario.profile}, L = {scenario.distance:g}\n\n"
+        f"T = {p.duration:g} s, t1 = {p.t1 or 0:g} s, t3 = {p.t3 or 0:g} s, "
+        f"{scenario.round_trips} round trips\n\n"
+        f"closed form: {result.energy_closed_form:.3f} J per round trip; co-simulated: "
+        f"{result.energy_cosim:.3f} J ({result.deviation_percent:+.3f} %)"
+    )
+    recording.log(f"{root}/info", rr.TextDocument(facts, media_type="text/markdown"), static=True)
+    time = rr.TimeColumn("sim_time", duration=result.trace.time)
+    for group, name, signal, colour in SIGNALS:
+        path = f"{root}/{group}/{name}"
+        recording.log(path, rr.SeriesLines(names=name, colors=[colour]), static=True)
+        recording.send_columns(path, indexes=[time], columns=rr.Scalars.columns(scalars=result.trace[signal]))
+
+
+def log_summary(recording: rr.RecordingStream, scenario: Scenario, results: Sequence[PointResult]) -> None:
+    """Energy per round trip against the swept variable, a time in s.
+
+    On a timeline named after it (``T`` or ``t1``), and on ``sim_time`` too, so that the
+    default view shows the curve beside the traces.
+    """
+    varied = np.array(
+        [r.point.duration if scenario.vary == "T" else r.point.t1 for r in results], dtype=float
+    )
+    index = [rr.TimeColumn(scenario.vary, duration=varied), rr.TimeColumn("sim_time", duration=varied)]
+    values = {
+        "closed_form": [r.energy_closed_form for r in results],
+        "cosim": [r.energy_cosim for r in results],
+        "consumed": [r.energy_consumed for r in results],
+    }
+    for name, colour in SUMMARY:
+        path = f"/sweep/energy/{name}"
+        recording.log(path, rr.SeriesLines(names=name, colors=[colour]), static=True)
+        recording.send_columns(
+            path, indexes=index, columns=rr.Scalars.columns(scalars=np.asarray(values[name]))
+        )
+
+
+def default_blueprint_file() -> Path:
+    """``viz/blueprint.py`` of the source tree this package is installed from."""
+    return Path(__file__).resolve().parents[2] / "viz" / "blueprint.py"
+
+
+def load_blueprint(path: Path | None = None) -> Callable[..., rrb.Blueprint]:
+    """The ``blueprint(points, varied)`` function of a blueprint file (default ``viz/blueprint.py``)."""
+    path = path or default_blueprint_file()
+    spec = importlib.util.spec_from_file_location("servo_energy_viz_blueprint", path)
+    if spec is None or spec.loader is None or not path.is_file():
+        raise InputError("--viz", str(path), "is not a blueprint file")
+    module: ModuleType = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    function: Any = getattr(module, "blueprint", None)
+    if not callable(function):
+        raise InputError("--viz", str(path), "defines no blueprint(points, varied) function")
+    return function  # type: ignore[no-any-return]
+
+
+class RerunStream:
+    """A sweep's Rerun stream: the blueprint first, each point as it finishes, the curve last."""
+
+    def __init__(
+        self, scenario: Scenario, mode: str, path: Path | None, blueprint_file: Path | None, *, announce: bool
+    ) -> None:
+        self.scenario, self.mode, self.announce = scenario, mode, announce
+        make_blueprint = load_blueprint(blueprint_file)
+        self.recording = open_recording(mode, path)
+        points = [entity(p) for p in scenario.points()]
+        self.recording.send_blueprint(make_blueprint(points, scenario.vary))
+
+    def point(self, result: PointResult) -> None:
+        """Log one finished point."""
+        log_point(self.recording, self.scenario, result)
+
+    def close(self, result: Any) -> None:
+        """Log the energy curve; flush (a served stream keeps serving until Ctrl-C)."""
+        log_summary(self.recording, self.scenario, result.points)
+        self.recording.flush()
+        if self.mode == "serve":
+            import sys
+            import time
+
+            if self.announce:
+                print("servo-energy: serving the Rerun web viewer; Ctrl-C to stop", file=sys.stderr)
+            try:
+                while True:
+                    time.sleep(1.0)
+            except KeyboardInterrupt:
+                pass

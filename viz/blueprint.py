@@ -1,0 +1,41 @@
+"""What you see in Rerun: edit this file to change the views (``servo-energy run ... --rerun``).
+
+``blueprint(points, varied)`` gets the entity names of the sweep points (e.g. ``["T_0.7s",
+"T_0.8s", ...]``) and the swept variable (``"T"`` or ``"t1"``) and returns a Rerun blueprint.
+Entities: ``/<point>/{position,speed}/{reference,actual}``, ``/<point>/motor/{current,voltage}``,
+``/<point>/power/{motor,brake,grid,chopper}``, ``/<point>/dc_bus/voltage``,
+``/<point>/energy/{motor,consumed,grid}``, ``/<point>/info``; and ``/sweep/energy/{closed_form,
+cosim,consumed}`` against the swept variable.  Units: SI (m or rad, A, V, W, J).
+"""
+
+from __future__ import annotations
+
+import rerun.blueprint as rrb
+
+
+def point_views(point: str) -> rrb.Container:
+    """One sweep point: position against its reference, current, powers, energy, and its facts."""
+    return rrb.Vertical(
+        rrb.Horizontal(
+            rrb.TimeSeriesView(origin=f"/{point}/position", name=f"{point}: position vs reference"),
+            rrb.TimeSeriesView(origin=f"/{point}/motor/current", name=f"{point}: motor current"),
+        ),
+        rrb.Horizontal(
+            rrb.TimeSeriesView(origin=f"/{point}/power", name=f"{point}: power"),
+            rrb.TimeSeriesView(origin=f"/{point}/energy", name=f"{point}: energy"),
+            rrb.TextDocumentView(origin=f"/{point}/info", name=f"{point}: facts"),
+        ),
+        name=point,
+    )
+
+
+def blueprint(points: list[str], varied: str) -> rrb.Blueprint:
+    """The sweep's energy curve on top, one tab per point below."""
+    return rrb.Blueprint(
+        rrb.Vertical(
+            rrb.TimeSeriesView(origin="/sweep/energy", name=f"energy per round trip (J) vs {varied} (s)"),
+            rrb.Tabs(*(point_views(p) for p in points)),
+            row_shares=[1, 3],
+        ),
+        rrb.TimePanel(timeline="sim_time"),
+    )
