@@ -9,9 +9,9 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import ROOT
 from distributed import LocalCluster
 
+from conftest import ROOT
 from servo_energy.scenario import load_scenario
 from servo_energy.store import PointStore
 from servo_energy.sweep import run_scenario
@@ -41,7 +41,9 @@ def test_workers_and_dask_equal_the_serial_run_point_by_point(fmus: Path) -> Non
         assert all((a.trace[k] == b.trace[k]).all() for k in a.trace.signals)
 
 
-def test_an_interrupted_sweep_keeps_its_points_and_resume_runs_only_the_rest(fmus: Path, tmp_path: Path) -> None:
+def test_an_interrupted_sweep_keeps_its_points_and_resume_runs_only_the_rest(
+    fmus: Path, tmp_path: Path
+) -> None:
     scenario = small()
     out = tmp_path / "out"
     store = PointStore(out, scenario)
@@ -59,7 +61,9 @@ def test_an_interrupted_sweep_keeps_its_points_and_resume_runs_only_the_rest(fmu
         run_scenario(scenario, fmus, finished=interrupt_after_two)
     assert len(store.completed()) == 2 and not (out / "result.json").exists()
     ran = []
-    resumed = run_scenario(scenario, fmus, done=store.completed(), finished=lambda r: ran.append(r.point.index))
+    resumed = run_scenario(
+        scenario, fmus, done=store.completed(), finished=lambda r: ran.append(r.point.index)
+    )
     assert ran == [2, 3]  # only the missing points
     store.finish(resumed)
     assert records(resumed) == records(run_scenario(scenario, fmus))
@@ -69,12 +73,26 @@ def test_an_interrupted_sweep_keeps_its_points_and_resume_runs_only_the_rest(fmu
 
 
 def test_run_cli_with_workers_out_and_resume(fmus: Path, tmp_path: Path) -> None:
-    text = SCENARIO.read_text().replace("../plants/", f"{ROOT / 'plants'}/").replace("stop = 0.5", "stop = 0.3")
+    text = (
+        SCENARIO.read_text().replace("../plants/", f"{ROOT / 'plants'}/").replace("stop = 0.5", "stop = 0.3")
+    )
     scenario = tmp_path / "s.toml"
     scenario.write_text(text)
     out = tmp_path / "out"
-    args = [sys.executable, "-m", "servo_energy", "run", str(scenario), "--round-trips", "1", "--fmus", str(fmus),
-            "--out", str(out), "--json"]
+    args = [
+        sys.executable,
+        "-m",
+        "servo_energy",
+        "run",
+        str(scenario),
+        "--round-trips",
+        "1",
+        "--fmus",
+        str(fmus),
+        "--out",
+        str(out),
+        "--json",
+    ]
     first = subprocess.run([*args, "--workers", "2"], capture_output=True, text=True, timeout=600)
     assert first.returncode == 0, first.stderr
     assert first.stderr == ""  # quiet under --json: no progress bar

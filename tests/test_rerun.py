@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT
 from rerun.chunk import RrdReader
 
+from conftest import ROOT
 from servo_energy.rerun_log import SIGNALS, entity, load_blueprint
 from servo_energy.scenario import load_scenario
 from servo_energy.store import PointStore
@@ -38,9 +38,26 @@ def test_saved_recording_holds_every_series_of_every_point(fmus: Path, tmp_path:
     small.write_text(text.replace("../plants/", f"{ROOT / 'plants'}/").replace("stop = 1.5", "stop = 0.6"))
     rrd, out = tmp_path / "sweep.rrd", tmp_path / "out"
     done = subprocess.run(
-        [sys.executable, "-m", "servo_energy", "run", str(small), "--round-trips", "1", "--fmus", str(fmus),
-         "--out", str(out), "--rerun", "save", str(rrd), "--json"],
-        capture_output=True, text=True, timeout=600,
+        [
+            sys.executable,
+            "-m",
+            "servo_energy",
+            "run",
+            str(small),
+            "--round-trips",
+            "1",
+            "--fmus",
+            str(fmus),
+            "--out",
+            str(out),
+            "--rerun",
+            "save",
+            str(rrd),
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
     )
     assert done.returncode == 0, done.stderr
     series, static = read(rrd)
@@ -58,16 +75,22 @@ def test_saved_recording_holds_every_series_of_every_point(fmus: Path, tmp_path:
             np.testing.assert_array_equal(series[path], result.trace[signal])
     ordered = [results[k] for k in sorted(results)]
     np.testing.assert_array_equal(series["/sweep/energy/cosim"], [r.energy_cosim for r in ordered])
-    np.testing.assert_array_equal(series["/sweep/energy/closed_form"], [r.energy_closed_form for r in ordered])
-    assert {"/T_3s/position/reference", "/t1_0.3s/position/reference"} & set(series) == {"/t1_0.3s/position/reference"}
+    np.testing.assert_array_equal(
+        series["/sweep/energy/closed_form"], [r.energy_closed_form for r in ordered]
+    )
+    assert {"/T_3s/position/reference", "/t1_0.3s/position/reference"} & set(series) == {
+        "/t1_0.3s/position/reference"
+    }
 
 
 def test_blueprint_lives_in_viz_and_is_user_replaceable(tmp_path: Path) -> None:
     blueprint = load_blueprint()(["T_1s", "T_2s"], "T")
     assert type(blueprint).__name__ == "Blueprint"
     custom = tmp_path / "mine.py"
-    custom.write_text("import rerun.blueprint as rrb\n\ndef blueprint(points, varied):\n"
-                      "    return rrb.Blueprint(rrb.TimeSeriesView(origin='/sweep'))\n")
+    custom.write_text(
+        "import rerun.blueprint as rrb\n\ndef blueprint(points, varied):\n"
+        "    return rrb.Blueprint(rrb.TimeSeriesView(origin='/sweep'))\n"
+    )
     assert type(load_blueprint(custom)(["x"], "T")).__name__ == "Blueprint"
     broken = tmp_path / "broken.py"
     broken.write_text("x = 1\n")
@@ -77,8 +100,16 @@ def test_blueprint_lives_in_viz_and_is_user_replaceable(tmp_path: Path) -> None:
 
 def test_rerun_argument_errors_exit_2() -> None:
     scenario = str(ROOT / "scenarios" / "cartesian_trapezoidal_test_T.toml")
-    for args, needle in ((["--rerun", "save", "trace.txt"], "ending in .rrd"), (["--rerun", "show"], "--rerun"),
-                         (["--rerun", "spawn", "x"], "takes spawn")):
-        done = subprocess.run([sys.executable, "-m", "servo_energy", "run", scenario, *args],
-                              capture_output=True, text=True, timeout=120, cwd=ROOT)
+    for args, needle in (
+        (["--rerun", "save", "trace.txt"], "ending in .rrd"),
+        (["--rerun", "show"], "--rerun"),
+        (["--rerun", "spawn", "x"], "takes spawn"),
+    ):
+        done = subprocess.run(
+            [sys.executable, "-m", "servo_energy", "run", scenario, *args],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            cwd=ROOT,
+        )
         assert done.returncode == 2 and needle in done.stderr and len(done.stderr.strip().splitlines()) == 1

@@ -89,6 +89,23 @@ def test_run_writes_the_table_and_traces(tmp_path: Path, fmus: Path) -> None:
     assert human.returncode == 0 and "same grid point: True" in human.stdout
 
 
+def test_plot_draws_the_papers_figure(tmp_path: Path, fmus: Path) -> None:
+    text = GOOD.replace("start = 0.7", "start = 1.2").replace("stop = 2.0", "stop = 1.5")
+    scenario = write(tmp_path, text)
+    target = tmp_path / "figure.png"
+    done = cli(
+        "run", str(scenario), "--round-trips", "1", "--fmus", str(fmus), "--plot", str(target), "--json"
+    )
+    assert done.returncode == 0, done.stderr
+    from matplotlib import image
+
+    pixels = image.imread(str(target))
+    assert pixels.shape[0] > 400 and pixels.shape[1] > 700
+    assert len(np.unique(pixels.reshape(-1, pixels.shape[-1]), axis=0)) > 50  # a drawn figure, not a blank
+    bad = cli("run", str(scenario), "--plot", str(tmp_path / "figure.jpg"))
+    assert bad.returncode == 2 and "--plot" in bad.stderr
+
+
 def test_bad_scenario_exits_2_and_writes_nothing(tmp_path: Path, fmus: Path) -> None:
     scenario = write(tmp_path, GOOD.replace("round_trips = 10", "round_trips = -1"))
     out = tmp_path / "out"

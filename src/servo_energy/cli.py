@@ -86,9 +86,13 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--scheduler", help="address of a Dask distributed scheduler, e.g. tcp://host:8786")
     run.add_argument("--resume", action="store_true", help="with --out: keep finished points, run the rest")
     run.add_argument(
-        "--rerun", nargs="+", metavar="MODE", help="stream traces to Rerun: spawn | save PATH.rrd | serve"
+        "--rerun",
+        nargs="+",
+        metavar="MODE",
+        help="stream traces to Rerun: spawn | save PATH.rrd | serve [WEB_PORT]",
     )
     run.add_argument("--viz", type=Path, help="blueprint file (default: viz/blueprint.py)")
+    run.add_argument("--plot", type=Path, help="draw energy against the swept variable to this PNG")
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.set_defaults(run=_run)
 
@@ -169,6 +173,8 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
         scenario = scenario.with_round_trips(args.round_trips)
     if args.workers < 1:
         raise InputError("--workers", args.workers, "must be >= 1")
+    if args.plot is not None and args.plot.suffix != ".png":
+        raise InputError("--plot", str(args.plot), "must be a .png file")
     if args.resume and args.out is None:
         raise InputError("--resume", True, "needs --out, the folder of the interrupted run")
     if args.out is not None and args.out.exists() and not args.out.is_dir():
@@ -202,6 +208,10 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
     )
     if store is not None:
         store.finish(result)
+    if args.plot is not None:
+        from .figures import plot_sweep
+
+        plot_sweep(result, args.plot)
     if viewer is not None:
         for kept in done.values():
             viewer.point(kept)
@@ -216,8 +226,13 @@ def _viewer(args: argparse.Namespace, scenario: Scenario) -> RerunStream | None:
     from .rerun_log import RerunStream
 
     mode, *rest = args.rerun
-    if len(rest) > (1 if mode == "save" else 0):
-        raise InputError("--rerun", " ".join(args.rerun), "takes spawn, save PATH.rrd or serve")
+    if len(rest) > (0 if mode == "spawn" else 1):
+        raise InputError("--rerun", " ".join(args.rerun), "takes spawn, save PATH.rrd or serve [WEB_PORT]")
+    if mode == "serve":
+        port = rest[0] if rest else "9090"
+        if not port.isdigit() or not 1024 <= int(port) < 65535:
+            raise InputError("--rerun serve", port, "the web port must be an integer in 1024..65534")
+        return RerunStream(scenario, mode, None, args.viz, announce=not args.json, web_port=int(port))
     return RerunStream(scenario, mode, Path(rest[0]) if rest else None, args.viz, announce=not args.json)
 
 

@@ -53,8 +53,23 @@ def entity(point: SweepPoint) -> str:
     return f"{point.varied}_{value:.6g}s"
 
 
-def open_recording(mode: str, path: Path | None, application: str = "servo_energy") -> rr.RecordingStream:
-    """A recording that spawns a viewer, saves to ``path`` (.rrd), or is served (gRPC + web viewer)."""
+WEB_PORT = 9090
+"""Default port of the served web viewer; its gRPC data server listens on the next port."""
+
+
+def viewer_url(web_port: int) -> str:
+    """The web viewer's address, connected to the recording served beside it."""
+    return f"http://127.0.0.1:{web_port}/?url=rerun+http://127.0.0.1:{web_port + 1}/proxy"
+
+
+def open_recording(
+    mode: str, path: Path | None, application: str = "servo_energy", web_port: int = WEB_PORT
+) -> rr.RecordingStream:
+    """A recording that spawns a viewer, saves to ``path`` (.rrd), or is served on loopback.
+
+    Served: a gRPC data server on ``web_port + 1`` and the web viewer on ``web_port``
+    (open :func:`viewer_url`).
+    """
     recording = rr.RecordingStream(application)
     if mode == "spawn":
         recording.spawn()
@@ -64,8 +79,8 @@ def open_recording(mode: str, path: Path | None, application: str = "servo_energ
         path.parent.mkdir(parents=True, exist_ok=True)
         recording.save(path)
     elif mode == "serve":
-        url = recording.serve_grpc()
-        rr.serve_web_viewer(connect_to=url)
+        url = recording.serve_grpc(grpc_port=web_port + 1)
+        rr.serve_web_viewer(web_port=web_port, open_browser=False, connect_to=url)
     else:
         raise InputError("--rerun", mode, "must be spawn, save PATH.rrd or serve")
     return recording
@@ -136,11 +151,22 @@ class RerunStream:
     """A sweep's Rerun stream: the blueprint first, each point as it finishes, the curve last."""
 
     def __init__(
-        self, scenario: Scenario, mode: str, path: Path | None, blueprint_file: Path | None, *, announce: bool
+        self,
+        scenario: Scenario,
+        mode: str,
+        path: Path | None,
+        blueprint_file: Path | None,
+        *,
+        announce: bool,
+        web_port: int = WEB_PORT,
     ) -> None:
         self.scenario, self.mode, self.announce = scenario, mode, announce
         make_blueprint = load_blueprint(blueprint_file)
-        self.recording = open_recording(mode, path)
+        self.recording = open_recording(mode, path, web_port=web_port)
+        if mode == "serve":
+            import sys
+
+            print(f"servo-energy: Rerun web viewer at {viewer_url(web_port)}", file=sys.stderr, flush=True)
         points = [entity(p) for p in scenario.points()]
         self.recording.send_blueprint(make_blueprint(points, scenario.vary))
 
@@ -157,7 +183,11 @@ class RerunStream:
             import time
 
             if self.announce:
-                print("servo-energy: serving the Rerun web viewer; Ctrl-C to stop", file=sys.stderr)
+                print(
+                    "servo-energy: sweep done; still serving the Rerun web viewer, Ctrl-C to stop",
+                    file=sys.stderr,
+                    flush=True,
+                )
             try:
                 while True:
                     time.sleep(1.0)

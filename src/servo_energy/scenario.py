@@ -17,6 +17,9 @@ Schema (SI units; see ``docs/scenarios.md``)::
     [cosim]                           # optional
     step = 0.001                      # s, communication step
     [parameters]                      # optional: ServoPlant parameter overrides, e.g. "drive.speed_bandwidth"
+    [paper]                           # optional: the paper's values, drawn by --plot
+    optimum = 1.37                    # s (T, or t1 for a t1 sweep); energy = 137.9 J per round trip
+    experimental_optimum = 1.40       # s; experimental_energy = 139.0 J per round trip
 """
 
 from __future__ import annotations
@@ -37,7 +40,8 @@ from .toml_file import number, read_toml, refuse_unknown
 
 __all__ = ["Scenario", "SweepPoint", "load_scenario"]
 
-_TOP = {"name", "description", "plant", "motion", "sweep", "cosim", "parameters"}
+_TOP = {"name", "description", "plant", "motion", "sweep", "cosim", "parameters", "paper"}
+_PAPER = {"source", "optimum", "energy", "experimental_optimum", "experimental_energy"}
 _MOTION = {"profile", "distance", "T", "t1_ratio", "round_trips", "dwell"}
 _SWEEP = {"vary", "values", "start", "stop", "step"}
 _COSIM = {"step"}
@@ -80,6 +84,7 @@ class Scenario:
     step: float = 1e-3
     parameters: Mapping[str, float] = field(default_factory=dict)
     description: str = ""
+    paper: Mapping[str, float] = field(default_factory=dict)
 
     def points(self) -> list[SweepPoint]:
         """The sweep, point by point."""
@@ -189,6 +194,7 @@ def load_scenario(path: str | Path) -> Scenario:
         step=step,
         parameters=_parameters(data, where),
         description=str(data.get("description", "")),
+        paper=_paper(data, where),
     )
 
 
@@ -235,6 +241,16 @@ def _values(sweep: Mapping[str, Any], where: str) -> tuple[float, ...]:
     if count > _MAX_POINTS:
         raise ScenarioError(where, "sweep.step", step, f"gives {count} points (more than {_MAX_POINTS})")
     return tuple(round(start + k * step, 12) for k in range(count))
+
+
+def _paper(data: Mapping[str, Any], where: str) -> dict[str, float]:
+    """The paper's values to draw beside ours: optima in s, energies in J per round trip."""
+    table = _table(data, "paper", where, _PAPER, required=False)
+    return {
+        key: number(value, f"paper.{key}", where, ScenarioError, unit="s or J", positive=True)
+        for key, value in table.items()
+        if key != "source"
+    }
 
 
 def _parameters(data: Mapping[str, Any], where: str) -> dict[str, float]:
