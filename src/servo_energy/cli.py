@@ -104,6 +104,31 @@ def _parser() -> argparse.ArgumentParser:
     ssp.add_argument("--json", action="store_true", help="print one JSON object")
     ssp.set_defaults(run=_export_ssp)
 
+    design = commands.add_parser("design", help="closed-form sweep: plant parameters x laws x T")
+    design.add_argument("plant", type=Path, help="plant record (the values not varied)")
+    design.add_argument("--distance", required=True, type=float, help="L, m (belt) or rad (gear)")
+    design.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="KEY=START:STOP:COUNT",
+        help="a plant-record key over a range (or KEY=V1,V2,...); repeat for more",
+    )
+    design.add_argument(
+        "--T", dest="durations", required=True, metavar="START:STOP:COUNT", help="move times, s"
+    )
+    design.add_argument("--profiles", default=",".join(PROFILES), help="laws to compare (default: all)")
+    design.add_argument("--t1-ratio", type=float, default=1.0 / 3.0, help="t1/T = t3/T of the ramp laws")
+    design.add_argument(
+        "--baseline",
+        required=True,
+        metavar="PROFILE:T[:T1_RATIO]",
+        help="the move to compare with, e.g. trapezoidal:1.0:0.3333",
+    )
+    design.add_argument("-o", "--output", type=Path, required=True, help="table: .csv or .parquet")
+    design.add_argument("--json", action="store_true", help="print one JSON object")
+    design.set_defaults(run=_design)
+
     table = commands.add_parser("reproduce", help="the paper's Tables 2 and 4, paper beside ours")
     table.add_argument("--plants", type=Path, help="folder of plant records (default: the shipped plants/)")
     table.add_argument("--json", action="store_true", help="print one JSON object")
@@ -246,6 +271,48 @@ def _export_ssp(args: argparse.Namespace) -> dict[str, Any]:
         raise InputError("--point", args.point, f"must be in 0..{len(points) - 1}")
     target = export_ssp(scenario, points[args.point], _fmus(args.fmus, args.json), args.output)
     return {"ssp": str(target), "scenario": scenario.name, "point": points[args.point].label}
+
+
+def _design(args: argparse.Namespace) -> dict[str, Any]:
+    import time
+
+    import numpy as np
+
+    from .design import Baseline, design_sweep, parse_grid, write_table
+
+    if args.output.suffix not in (".csv", ".parquet"):
+        raise InputError("--output", str(args.output), "must end in .csv or .parquet")
+    plant = load_plant(args.plant)
+    varied = dict(parse_grid(text) for text in args.vary)
+    _, durations = parse_grid(f"T={args.durations}")
+    parts = args.baseline.split(":")
+    try:
+        baseline = Baseline(parts[0], float(parts[1]), float(parts[2]) if len(parts) > 2 else 1.0 / 3.0)
+    except (IndexError, ValueError):
+        raise InputError("--baseline", args.baseline, "must be PROFILE:T[:T1_RATIO]") from None
+    start = time.perf_counter()
+    result = design_sweep(
+        plant,
+        args.distance,
+        varied,
+        durations,
+        baseline,
+        profiles=args.profiles.split(","),
+        t1_ratio=args.t1_ratio,
+    )
+    seconds = time.perf_counter() - start
+    write_table(result, args.output)
+    chosen = result.best_standard or result.best
+    saving = result.saving_percent(chosen)
+    return {
+        "plants": len(result.baseline_energy),
+        "combinations": result.combinations,
+        "seconds": seconds,
+        "table": str(args.output),
+        "mean_saving_percent": float(np.mean(saving)),
+        "max_saving_percent": float(np.max(saving)),
+        "laws_chosen": {name: chosen.profile.count(name) for name in sorted(set(chosen.profile))},
+    }
 
 
 def _reproduce(args: argparse.Namespace) -> dict[str, Any]:

@@ -29,10 +29,13 @@ def run_points(
     scheduler: str | None = None,
 ) -> Iterator[PointResult]:
     """Co-simulate ``points``, yielding each result as it finishes (in any order)."""
-    if scheduler is not None:
-        yield from _dask(scenario, points, fmus, scheduler)
-    elif workers > 1:
-        yield from _processes(scenario, points, fmus, workers)
+    if scheduler is not None or workers > 1:
+        # longest first: the last points to start are the short ones, so the workers finish together
+        ordered = sorted(points, key=lambda p: p.duration, reverse=True)
+        if scheduler is not None:
+            yield from _dask(scenario, ordered, fmus, scheduler)
+        else:
+            yield from _processes(scenario, ordered, fmus, workers)
     else:
         for point in points:
             yield run_point(scenario, point, fmus)

@@ -29,6 +29,9 @@ import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 
+import numpy as np
+
+from .._types import Real
 from ..errors import InputError
 from ..plant import GRAVITY, AxisModel
 from .components import BrakeMotor, CascadeDrive, DcBus, Inverter, LoadFriction, MotorWinding
@@ -112,22 +115,34 @@ class DrivetrainParameters:
 
     def axis(self) -> AxisModel:
         """The load-side axis model of these parameters (for the closed form)."""
-        get = self.get
-        belt = self.kind == "belt"
-        load = get("load.mass") if belt else get("load.inertia")
-        return AxisModel(
-            ratio=get("transmission.ratio"),
-            motor_inertia=get("motor.inertia"),
-            load_inertia=load,
-            viscous=get("friction.viscous"),
-            resisting_force=get("friction.coulomb") + get("brake.torque"),
-            gravity_force=load * GRAVITY * math.sin(get("load.incline")) if belt else 0.0,
-            torque_constant=get("motor.torque_constant"),
-            back_emf_constant=get("motor.back_emf_constant"),
-            resistance=get("motor.resistance"),
-            max_speed=get("motor.max_speed") or None,
-            max_torque=get("motor.max_torque") or None,
-        )
+        return axis_model(self.kind, {p.name: self.get(p.name) for p in PARAMETERS})
+
+
+def axis_model(kind: str, values: Mapping[str, Real]) -> AxisModel:
+    """The load-side axis model of plant-record values (arrays broadcast: a design sweep)."""
+    belt = kind == "belt"
+    load = values["load.mass"] if belt else values["load.inertia"]
+    limits = {name: _limit(values.get(f"motor.{name}", 0.0)) for name in ("max_speed", "max_torque")}
+    return AxisModel(
+        ratio=values["transmission.ratio"],
+        motor_inertia=values["motor.inertia"],
+        load_inertia=load,
+        viscous=values["friction.viscous"],
+        resisting_force=values["friction.coulomb"] + values.get("brake.torque", 0.0),
+        gravity_force=load * GRAVITY * np.sin(values.get("load.incline", 0.0)) if belt else 0.0,
+        torque_constant=values["motor.torque_constant"],
+        back_emf_constant=values["motor.back_emf_constant"],
+        resistance=values["motor.resistance"],
+        max_speed=limits["max_speed"],
+        max_torque=limits["max_torque"],
+    )
+
+
+def _limit(value: Real) -> Real | None:
+    """A motor limit: 0 means none (None for one plant, inf inside a sweep)."""
+    if np.ndim(value) == 0:
+        return float(value) or None
+    return np.where(np.asarray(value) > 0.0, value, np.inf)
 
 
 class Drivetrain:
