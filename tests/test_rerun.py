@@ -78,9 +78,8 @@ def test_saved_recording_holds_every_series_of_every_point(fmus: Path, tmp_path:
     np.testing.assert_array_equal(
         series["/sweep/energy/closed_form"], [r.energy_closed_form for r in ordered]
     )
-    assert {"/T_3s/position/reference", "/t1_0.3s/position/reference"} & set(series) == {
-        "/t1_0.3s/position/reference"
-    }
+    assert "/plant" in static  # the plant record, once
+    assert "/t1_0.3s/position/reference" in series and "/T_3s/position/reference" not in series
 
 
 def test_blueprint_lives_in_viz_and_is_user_replaceable(tmp_path: Path) -> None:

@@ -4,8 +4,9 @@
 "T_0.8s", ...]``) and the swept variable (``"T"`` or ``"t1"``) and returns a Rerun blueprint.
 Entities: ``/<point>/{position,speed}/{reference,actual}``, ``/<point>/motor/{current,voltage}``,
 ``/<point>/power/{motor,brake,grid,chopper}``, ``/<point>/dc_bus/voltage``,
-``/<point>/energy/{motor,consumed,grid}``, ``/<point>/info``; and ``/sweep/energy/{closed_form,
-cosim,consumed}`` against the swept variable.  Units: SI (m or rad, A, V, W, J).
+``/<point>/energy/{motor,consumed,grid}``, ``/<point>/info``; ``/sweep/energy/{closed_form,
+cosim,consumed}`` against the swept variable; ``/plant`` the plant record.  Units: SI (m or rad,
+A, V, W, J).
 """
 
 from __future__ import annotations

@@ -169,6 +169,10 @@ class RerunStream:
             print(f"servo-energy: Rerun web viewer at {viewer_url(web_port)}", file=sys.stderr, flush=True)
         points = [entity(p) for p in scenario.points()]
         self.recording.send_blueprint(make_blueprint(points, scenario.vary))
+        record = scenario.plant_path.read_text(encoding="utf-8")
+        self.recording.log(
+            "/plant", rr.TextDocument(f"```toml\n{record}\n```", media_type="text/markdown"), static=True
+        )
 
     def point(self, result: PointResult) -> None:
         """Log one finished point."""
