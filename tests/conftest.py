@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -86,3 +87,30 @@ def fmus(tmp_path_factory: pytest.TempPathFactory) -> Path:
     folder = tmp_path_factory.mktemp("fmus")
     build_fmus(folder)
     return folder
+
+
+def scenario_copy(tmp_path: Path, name: str, *replacements: tuple[str, str]) -> Path:
+    """A shipped scenario copied to ``tmp_path``, its plant path made absolute, text replaced."""
+    text = (ROOT / "scenarios" / f"{name}.toml").read_text().replace("../plants/", f"{PLANTS}/")
+    for old, new in replacements:
+        assert old in text, old
+        text = text.replace(old, new)
+    path = tmp_path / f"{name}.toml"
+    path.write_text(text)
+    return path
+
+
+def run_command(scenario: Path, fmus: Path, *extra: str) -> list[str]:
+    """``servo-energy run`` of ``scenario``, one round trip per point, with the session's FMUs."""
+    return [
+        sys.executable,
+        "-m",
+        "servo_energy",
+        "run",
+        str(scenario),
+        "--round-trips",
+        "1",
+        "--fmus",
+        str(fmus),
+        *extra,
+    ]

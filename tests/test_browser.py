@@ -6,7 +6,6 @@ import os
 import shutil
 import socket
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -14,7 +13,7 @@ import numpy as np
 import pytest
 from matplotlib import image
 
-from conftest import ROOT
+from conftest import run_command, scenario_copy
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 SCREENSHOT = os.environ.get("SERVO_ENERGY_SCREENSHOT")  # set to write docs/rerun_viewer.png
@@ -49,29 +48,12 @@ def free_port_pair() -> int:
 def test_served_sweep_is_drawn_in_headless_chromium(fmus: Path, tmp_path: Path) -> None:
     from playwright.sync_api import sync_playwright
 
-    text = (ROOT / "scenarios" / "cartesian_trapezoidal_test_T.toml").read_text()
-    scenario = tmp_path / "s.toml"
-    scenario.write_text(
-        text.replace("../plants/", f"{ROOT / 'plants'}/")
-        .replace("start = 0.7", "start = 1.2")
-        .replace("stop = 2.0", "stop = 1.6")
+    scenario = scenario_copy(
+        tmp_path, "cartesian_trapezoidal_test_T", ("start = 0.7", "start = 1.2"), ("stop = 2.0", "stop = 1.6")
     )
     port = free_port_pair()
     server = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "servo_energy",
-            "run",
-            str(scenario),
-            "--round-trips",
-            "1",
-            "--fmus",
-            str(fmus),
-            "--rerun",
-            "serve",
-            str(port),
-        ],
+        run_command(scenario, fmus, "--rerun", "serve", str(port)),
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,

@@ -5,13 +5,12 @@ from __future__ import annotations
 import dataclasses
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 from distributed import LocalCluster
 
-from conftest import ROOT
+from conftest import ROOT, run_command, scenario_copy
 from servo_energy.scenario import load_scenario
 from servo_energy.store import PointStore
 from servo_energy.sweep import run_scenario
@@ -73,26 +72,9 @@ def test_an_interrupted_sweep_keeps_its_points_and_resume_runs_only_the_rest(
 
 
 def test_run_cli_with_workers_out_and_resume(fmus: Path, tmp_path: Path) -> None:
-    text = (
-        SCENARIO.read_text().replace("../plants/", f"{ROOT / 'plants'}/").replace("stop = 0.5", "stop = 0.3")
-    )
-    scenario = tmp_path / "s.toml"
-    scenario.write_text(text)
+    scenario = scenario_copy(tmp_path, "cartesian_cycloidal_test_t1", ("stop = 0.5", "stop = 0.3"))
     out = tmp_path / "out"
-    args = [
-        sys.executable,
-        "-m",
-        "servo_energy",
-        "run",
-        str(scenario),
-        "--round-trips",
-        "1",
-        "--fmus",
-        str(fmus),
-        "--out",
-        str(out),
-        "--json",
-    ]
+    args = run_command(scenario, fmus, "--out", str(out), "--json")
     first = subprocess.run([*args, "--workers", "2"], capture_output=True, text=True, timeout=600)
     assert first.returncode == 0, first.stderr
     assert first.stderr == ""  # quiet under --json: no progress bar

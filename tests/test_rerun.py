@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from conftest import ROOT
+from conftest import ROOT, run_command, scenario_copy
 from servo_energy.rerun_log import SIGNALS, entity, load_blueprint
 from servo_energy.scenario import load_scenario
 from servo_energy.store import PointStore
@@ -32,33 +32,10 @@ def read(path: Path) -> tuple[dict[str, np.ndarray], set[str]]:
 
 
 def test_saved_recording_holds_every_series_of_every_point(fmus: Path, tmp_path: Path) -> None:
-    scenario = load_scenario(ROOT / "scenarios" / "bench_planetary_test_t1.toml").with_round_trips(1)
-    text = (ROOT / "scenarios" / "bench_planetary_test_t1.toml").read_text()
-    small = tmp_path / "s.toml"
-    small.write_text(text.replace("../plants/", f"{ROOT / 'plants'}/").replace("stop = 1.5", "stop = 0.6"))
+    small = scenario_copy(tmp_path, "bench_planetary_test_t1", ("stop = 1.5", "stop = 0.6"))
     rrd, out = tmp_path / "sweep.rrd", tmp_path / "out"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "servo_energy",
-            "run",
-            str(small),
-            "--round-trips",
-            "1",
-            "--fmus",
-            str(fmus),
-            "--out",
-            str(out),
-            "--rerun",
-            "save",
-            str(rrd),
-            "--json",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    command = run_command(small, fmus, "--out", str(out), "--rerun", "save", str(rrd), "--json")
+    done = subprocess.run(command, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     series, static = read(rrd)
     scenario = dataclasses.replace(load_scenario(small), round_trips=1)
