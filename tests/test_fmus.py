@@ -193,7 +193,6 @@ def test_planner_fmu_needs_numpy_only(fmus: Path) -> None:
                 if name == "scipy" or name.startswith("scipy."):
                     raise ImportError("scipy is not installed on this host")
         sys.meta_path.insert(0, NoScipy())
-        sys.path = [p for p in sys.path if "src" not in p]  # servo_energy comes from the FMU
         from fmpy import simulate_fmu
         start = {{"timing": "T", "profile": "trapezoidal", **{CARTESIAN!r}}}
         fmu = {str(fmus / "belt" / "TrajectoryPlanner.fmu")!r}
