@@ -33,7 +33,9 @@ def test_every_plant_gets_the_least_energy_choice_of_the_grid() -> None:
     times = np.linspace(0.5, 3.0, 51)
     result = design_sweep(PLANT, 0.25, varied, times, Baseline("cycloidal", 1.0, 0.25))
     assert result.combinations == 6 * len(PROFILES) * 51
-    for k, row in enumerate(result.rows()):
+    rows = result.rows()
+    assert len(rows) == 6  # 3 inertias x 2 viscous frictions, one row each
+    for row in rows:
         axis = one_plant({"motor.inertia": row["motor.inertia"], "friction.viscous": row["friction.viscous"]})
         coefficients = round_trip(axis)
         brute = []
@@ -56,7 +58,6 @@ def test_every_plant_gets_the_least_energy_choice_of_the_grid() -> None:
         assert row["standard_saving_percent"] == pytest.approx(
             100 * (1 - row["standard_energy"] / row["baseline_energy"]), rel=1e-12
         )
-        assert k < 6
 
 
 def test_unknown_keys_and_laws_are_refused() -> None:

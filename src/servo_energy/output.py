@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from ._types import Real
-from .energy import MoveReport
+from .energy import MoveReport, report
 from .laws import Move
 from .optimize import Optimum
 from .plant import AxisModel, Plant
@@ -68,8 +68,6 @@ def report_record(plant: Plant, axis: AxisModel, found: MoveReport) -> dict[str,
 
 def optimum_record(plant: Plant, axis: AxisModel, found: Optimum) -> dict[str, Any]:
     """``servo-energy optimize``: the best (feasible) move, plus the unconstrained one."""
-    from .energy import report
-
     chosen = report_record(plant, axis, report(axis, found.move))
     free = report(axis, found.unconstrained)
     return {

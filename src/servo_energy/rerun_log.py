@@ -11,6 +11,8 @@ The blueprint comes from ``viz/blueprint.py`` (see :func:`load_blueprint`).
 from __future__ import annotations
 
 import importlib.util
+import sys
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import ModuleType
@@ -164,8 +166,6 @@ class RerunStream:
         make_blueprint = load_blueprint(blueprint_file)
         self.recording = open_recording(mode, path, web_port=web_port)
         if mode == "serve":
-            import sys
-
             print(f"servo-energy: Rerun web viewer at {viewer_url(web_port)}", file=sys.stderr, flush=True)
         points = [entity(p) for p in scenario.points()]
         self.recording.send_blueprint(make_blueprint(points, scenario.vary))
@@ -183,9 +183,6 @@ class RerunStream:
         log_summary(self.recording, self.scenario, result.points)
         self.recording.flush()
         if self.mode == "serve":
-            import sys
-            import time
-
             if self.announce:
                 print(
                     "servo-energy: sweep done; still serving the Rerun web viewer, Ctrl-C to stop",

@@ -18,7 +18,7 @@ import hashlib
 import json
 import os
 import tempfile
-from dataclasses import asdict
+from dataclasses import asdict, fields
 from pathlib import Path
 from typing import Any
 
@@ -131,15 +131,6 @@ class PointStore:
 
 
 def _result(point: SweepPoint, record: dict[str, Any], trace: Trace) -> PointResult:
-    return PointResult(
-        point=point,
-        energy_cosim=record["energy_cosim"],
-        energy_consumed=record["energy_consumed"],
-        energy_regenerated=record["energy_regenerated"],
-        energy_grid=record["energy_grid"],
-        energy_brake_generated=record["energy_brake_generated"],
-        energy_chopper=record["energy_chopper"],
-        energy_closed_form=record["energy_closed_form"],
-        balance_residual=record["balance_residual"],
-        trace=trace,
-    )
+    """The :class:`PointResult` a point's record was written from (its numbers by field name)."""
+    numbers = {f.name: record[f.name] for f in fields(PointResult) if f.name not in ("point", "trace")}
+    return PointResult(point=point, trace=trace, **numbers)

@@ -37,7 +37,7 @@ def register(slave: Fmi2Slave, variables: Iterable[Variable], store: MutableMapp
         store[var.name] = var.start if var.start is not None else _zero(var)
         if var.causality == "parameter":
             variability = Fmi2Variability.fixed
-        elif var.kind in ("Real",):
+        elif var.kind == "Real":
             variability = Fmi2Variability.continuous
         else:
             variability = Fmi2Variability.discrete
