@@ -1,28 +1,35 @@
-"""Real-time factor of the three-FMU co-simulation, and the FMI overhead, side by side.
+"""Co-simulation speed: the compiled plant alone, the FMU chain and each FMU's share, side by side.
 
 Run:  python benchmarks/bench_cosim.py
 
-The same system twice, at the rigs' 1 ms step, one round trip of the Cartesian
-axis at its optimum (T = 1.4 s, t1 = t3 = T/3, 0.2 s dwells):
-(a) TrajectoryPlanner -> ServoPlant -> EnergyMeter as FMUs, through servo_energy.cosim
-    (fmpy's FMU2Slave), recording the connected outputs;
-(b) the same library objects stepped directly in Python (CycleSampler, Drivetrain,
-    EnergyMeter), no FMI.
-Both must give the same energy.  Prints a markdown table for docs/performance.md.
+One round trip of the Cartesian axis at its optimum (T = 1.4 s, t1 = t3 = T/3, 0.2 s
+dwells) at the rigs' 1 ms step, in one run:
+(a) the compiled ServoPlant alone in a plain C host (``tests/c_host.c``: set the
+    references, fmi2DoStep, get every Real), references read beforehand;
+(b) the chain TrajectoryPlanner -> ServoPlant -> EnergyMeter in our master
+    (``servo_energy.cosim``, fmpy's FMU2Slave), and the chain cut after the planner
+    and after the plant, so that each FMU's cost per step is the difference;
+(c) the Python drivetrain (the plant's executable specification) stepped directly.
+All give the same energy.  Prints markdown tables for docs/performance.md.
 """
 
 from __future__ import annotations
 
+import subprocess
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
+
+from fmpy import extract, read_model_description
 
 from servo_energy.cosim import Component, Connection, Master
 from servo_energy.cycle import CycleSampler, CycleSettings, plan_cycle
 from servo_energy.drive.drivetrain import Drivetrain, DrivetrainParameters
 from servo_energy.drive.parameters import record_values
 from servo_energy.fmi.build import build_fmus, fmu_paths
-from servo_energy.meter import EnergyMeter
+from servo_energy.fmi.enumerations import MOTION_LAW, TRANSMISSION_KIND
+from servo_energy.fmi.interfaces import METER_CHANNELS
 from servo_energy.plant_record import load_plant
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -32,74 +39,94 @@ VALUES = record_values(PLANT)
 SETTINGS = CycleSettings("trapezoidal", 0.25, duration=1.4, t1=1.4 / 3, dwell=0.2, round_trips=1)
 CYCLE = plan_cycle(SETTINGS, PLANT.axis())
 STOP = CYCLE.duration
+STEPS = round(STOP / STEP)
 
 
-def with_fmi(fmus: Path) -> float:
+def master(fmus: Path, stages: int) -> Master:
+    """The chain's first ``stages`` FMUs (1: planner, 2: + plant, 3: + meter)."""
     paths = fmu_paths(fmus, "belt")
-    planner = {
-        "profile": SETTINGS.profile,
-        "distance": 0.25,
-        "T": 1.4,
-        "t1": 1.4 / 3,
-        "dwell": 0.2,
-        "round_trips": 1,
-        **VALUES,
-    }
-    master = Master(
-        [
-            Component("planner", paths["TrajectoryPlanner"], planner),
-            Component("plant", paths["ServoPlant"], VALUES),
-            Component("meter", paths["EnergyMeter"], {}),
-        ],
-        [
-            *(Connection("planner", r, "plant", r) for r in ("q_ref", "v_ref", "a_ref")),
-            Connection("plant", "motor_power", "meter", "power_in"),
-        ],
-        record=[("meter", "energy")],
-        step=STEP,
-    )
-    return float(master.run(STOP)["meter.energy"][-1])
+    kind = {"transmission.kind": TRANSMISSION_KIND.value("belt")}
+    planner = {"profile": MOTION_LAW.value("trapezoidal"), "distance": 0.25, "T": 1.4, "t1": 1.4 / 3}
+    components = [
+        Component("planner", paths["TrajectoryPlanner"], {**planner, "dwell": 0.2, **kind, **VALUES}),
+        Component("plant", paths["ServoPlant"], {**kind, **VALUES}),
+        Component("meter", paths["EnergyMeter"], {}),
+    ][:stages]
+    connections = [
+        *(Connection("planner", r, "plant", r) for r in ("q_ref", "v_ref", "a_ref")),
+        *(Connection("plant", f"{c}_power", "meter", f"{c}_power") for c in METER_CHANNELS),
+    ][: (0, 0, 3, 6)[stages]]
+    record = [("planner", "q_ref"), ("plant", "energy_electrical"), ("meter", "motor_energy")][:stages]
+    return Master(components, connections, record=record, step=STEP)
 
 
-def without_fmi() -> float:
-    sampler, meter = CycleSampler(CYCLE), EnergyMeter()
+def specification() -> tuple[float, list[tuple[float, float, float]]]:
+    """The Python drivetrain stepped directly: its energy, J, and the references it was fed."""
+    sampler = CycleSampler(CYCLE)
     plant = Drivetrain(DrivetrainParameters("belt", VALUES))
     plant.start(*CYCLE.at_time(0.0)[:3])
-    for n in range(round(STOP / STEP)):
+    references = []
+    for n in range(STEPS):
         q, v, a, _ = sampler.sample((n + 1) * STEP, STEP)
         plant.step(STEP, q, v, a)
-        meter.add(plant.state.motor_power, STEP)
-    return meter.energy
+        references.append((q, v, a))
+    return plant.energy.electrical, references
 
 
-def best_of(function, repeats: int = 3) -> tuple[float, float]:  # type: ignore[no-untyped-def]
-    best, value = float("inf"), 0.0
+def in_c_host(fmus: Path, references: list[tuple[float, float, float]], scratch: Path) -> float:
+    """µs per step of the compiled plant alone in the tests' plain C host (best of 20 runs)."""
+    host = scratch / "c_host"
+    subprocess.run(
+        ["cc", "-O2", "-std=c99", "-o", str(host), str(ROOT / "tests" / "c_host.c"), "-ldl"], check=True
+    )
+    fmu = fmu_paths(fmus, "belt")["ServoPlant"]
+    description = read_model_description(str(fmu))
+    reals = {v.name: v.valueReference for v in description.modelVariables if v.type == "Real"}
+    binary = Path(extract(str(fmu))) / "binaries" / "linux64" / "ServoPlant.so"
+    lines = [f"{reals[k]} {v!r}" for k, v in VALUES.items()] + ["run"]
+    lines += [f"{q!r} {v!r} {a!r}" for q, v, a in references]
+    inputs = [str(reals[n]) for n in ("q_ref", "v_ref", "a_ref")]
+    done = subprocess.run(
+        [str(host), str(binary), description.guid, repr(STEP), str(len(reals)), *inputs, "20"],
+        input="\n".join(lines) + "\n",
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return float(done.stdout.split()[0])
+
+
+def best_of(function: Callable[[], object], repeats: int = 5) -> float:
+    best = float("inf")
     for _ in range(repeats):
         start = time.perf_counter()
-        value = function()
+        function()
         best = min(best, time.perf_counter() - start)
-    return value, best
+    return best
 
 
 def main() -> None:
-    with tempfile.TemporaryDirectory() as scratch:
-        fmus = Path(scratch)
+    energy, references = specification()
+    with tempfile.TemporaryDirectory() as folder:
+        scratch = Path(folder)
+        fmus = scratch / "fmus"
         build_fmus(fmus)
-        fmi_energy, fmi_seconds = best_of(lambda: with_fmi(fmus))
-        py_energy, py_seconds = best_of(without_fmi)
-    assert abs(fmi_energy - py_energy) <= 1e-9 * py_energy, (fmi_energy, py_energy)
-    steps = round(STOP / STEP)
-    print(f"| {STOP:.2f} s simulated at 1 ms ({steps} steps) | wall / s | real-time factor | us per step |")
-    print("|---|---|---|---|")
-    print(
-        f"| three FMUs (fmpy FMU2Slave) | {fmi_seconds:.3f} | {STOP / fmi_seconds:.1f}x | "
-        f"{1e6 * fmi_seconds / steps:.0f} |"
-    )
-    print(
-        f"| same components in Python, no FMI | {py_seconds:.3f} | {STOP / py_seconds:.1f}x | "
-        f"{1e6 * py_seconds / steps:.0f} |"
-    )
-    print(f"\nFMI overhead: {fmi_seconds / py_seconds:.2f}x; energy {fmi_energy:.6f} J in both.")
+        chain = master(fmus, 3).run(STOP)
+        assert abs(chain["meter.motor_energy"][-1] - energy) <= 1e-9 * energy
+        assert abs(chain["plant.energy_electrical"][-1] - energy) <= 1e-9 * energy
+        c_host = in_c_host(fmus, references, scratch)
+        seconds = [best_of(lambda k=k: master(fmus, k).run(STOP)) for k in (1, 2, 3)]
+        python = best_of(specification)
+    per_step = [1e6 * s / STEPS for s in seconds]
+    print(f"| {STOP:.2f} s simulated at 1 ms ({STEPS} steps) | µs per step | real-time factor |")
+    print("|---|---|---|")
+    print(f"| ServoPlant alone, plain C host | {c_host:.2f} | {1e3 / c_host:.0f}× |")
+    print(f"| chain in our master (planner → plant → meter) | {per_step[2]:.1f} | {1e3 / per_step[2]:.0f}× |")
+    print(f"| — TrajectoryPlanner (pythonfmu) | {per_step[0]:.1f} | |")
+    print(f"| — ServoPlant (compiled, through fmpy) | {per_step[1] - per_step[0]:.1f} | |")
+    print(f"| — EnergyMeter (pythonfmu, 3 channels) | {per_step[2] - per_step[1]:.1f} | |")
+    print(f"| Python drivetrain stepped directly (the specification) | {1e6 * python / STEPS:.1f} | |")
+    print(f"\nEnergy {energy:.9f} J in all of them.")
 
 
 if __name__ == "__main__":

@@ -2,61 +2,80 @@
 
 Forward move, dwell, return move, dwell, repeated ``round_trips`` times, with
 the timing given or chosen for minimum closed-form energy from the plant
-parameters (the same names as the ServoPlant's).  SI units.
+parameters (the same names as the ServoPlant's).  ``profile``, ``timing`` and
+``transmission.kind`` are Enumerations.  SI units.  No exception leaves it:
+a refused parameter or step is logged as fmi2Error and the steps return
+fmi2Discard (``servo_energy.fmi.slave.guard``).
 """
+
+import math
 
 from pythonfmu import Fmi2Slave
 
-from servo_energy.cycle import CycleSampler, CycleSettings, plan_cycle
-from servo_energy.drive.drivetrain import DrivetrainParameters
-from servo_energy.errors import InputError
 from servo_energy.fmi import slave as fmu
+from servo_energy.fmi.enumerations import MOTION_LAW, TIMING, TRANSMISSION_KIND
 from servo_energy.fmi.interfaces import PLANNER
 
 
 class TrajectoryPlanner(Fmi2Slave):
-    author = "servo_energy"
+    author = "the servo_energy developers"
     description = "Minimum-energy point-to-point trajectory planner: round trips with dwell (SI)"
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.values = {}
         fmu.register(self, PLANNER, self.values)
-        self.values["transmission.kind"] = fmu.coordinate(self) or "belt"
+        self.values["transmission.kind"] = TRANSMISSION_KIND.value(fmu.built_kind(self) or "belt")
+        self.failure = None
         self.cycle = None
         self.sampler = None
 
     def exit_initialization_mode(self):
-        v = self.values
-        try:
-            kind, values = fmu.plant_values(v)
-            fmu.check_coordinate(self, kind)
-            axis = DrivetrainParameters(kind, values).axis()
-            settings = CycleSettings(
-                profile=v["profile"],
-                distance=v["distance"],
-                duration=v["T"],
-                t1=v["t1"],
-                t3=v["t3"],
-                timing=v["timing"],
-                t1_ratio=v["t1_ratio"],
-                dwell=v["dwell"],
-                round_trips=v["round_trips"],
-            )
-            self.cycle = plan_cycle(settings, axis)
-        except InputError as error:
-            fmu.fail(self, error)
-        move = self.cycle.move
-        v["planned_T"] = float(move.duration)
-        v["planned_t1"] = float(move.t1 or 0.0)
-        v["planned_t3"] = float(move.t3 or 0.0)
-        v["energy_round_trip"] = self.cycle.energy_round_trip
-        v["energy_cycle"] = self.cycle.energy_round_trip * self.cycle.round_trips
-        self.sampler = CycleSampler(self.cycle)
-        v["q_ref"], v["v_ref"], v["a_ref"], v["finished"] = self.cycle.at_time(0.0)
+        fmu.guard(self, "fmi2ExitInitializationMode", self._plan)
 
     def do_step(self, current_time, step_size):
+        return fmu.guard(self, "fmi2DoStep", self._step, current_time, step_size)
+
+    def _plan(self):
+        from servo_energy.cycle import CycleSampler, CycleSettings, plan_cycle
+        from servo_energy.drive.drivetrain import DrivetrainParameters
+
         v = self.values
-        references = self.sampler.sample(current_time + step_size, step_size)
+        kind, values = fmu.plant_values(v)
+        fmu.check_coordinate(self, kind)
+        axis = DrivetrainParameters(kind, values).axis()
+        settings = CycleSettings(
+            profile=MOTION_LAW.item("profile", v["profile"]),
+            distance=v["distance"],
+            duration=v["T"],
+            t1=v["t1"],
+            t3=v["t3"],
+            timing=TIMING.item("timing", v["timing"]),
+            t1_ratio=v["t1_ratio"],
+            dwell=v["dwell"],
+            round_trips=v["round_trips"],
+        )
+        cycle = plan_cycle(settings, axis)
+        move = cycle.move
+        planned = {
+            "planned_T": float(move.duration),
+            "planned_t1": float(move.t1 or 0.0),
+            "planned_t3": float(move.t3 or 0.0),
+            "energy_round_trip": float(cycle.energy_round_trip),
+            "energy_cycle": float(cycle.energy_round_trip * cycle.round_trips),
+        }
+        fmu.check_finite(planned)
+        references = cycle.at_time(0.0)
+        v.update(planned)
         v["q_ref"], v["v_ref"], v["a_ref"], v["finished"] = references
-        return True
+        self.cycle, self.sampler = cycle, CycleSampler(cycle)
+
+    def _step(self, current_time, step_size):
+        fmu.check_step(step_size)
+        if self.sampler is None:
+            raise RuntimeError("fmi2DoStep before fmi2ExitInitializationMode")
+        q, v, a, finished = self.sampler.sample(current_time + step_size, step_size)
+        if not (math.isfinite(q) and math.isfinite(v) and math.isfinite(a)):
+            fmu.check_finite({"q_ref": q, "v_ref": v, "a_ref": a})  # names the first bad one
+        values = self.values
+        values["q_ref"], values["v_ref"], values["a_ref"], values["finished"] = q, v, a, finished

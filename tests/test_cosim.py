@@ -1,18 +1,14 @@
-"""Co-simulation through the real FMUs: the paper's sweeps, the shared DC bus, the SSP package."""
+"""Co-simulation through the real FMUs: the paper's sweeps and the shared DC bus (SSP: test_interop)."""
 
 from __future__ import annotations
 
-import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy.ssp.simulation import simulate_ssp
-from fmpy.ssp.ssd import read_ssv
 
 from conftest import ROOT
 from servo_energy.scenario import load_scenario
-from servo_energy.ssp import export_ssp
 from servo_energy.sweep import run_point, run_scenario
 
 SCENARIOS = ROOT / "scenarios"
@@ -69,23 +65,3 @@ def test_bench_brake_energy_flows_through_the_shared_bus(fmus: Path) -> None:
     assert np.max(fast.trace["plant.dc_bus_voltage"]) > 600.0
     assert slow.energy_chopper == 0.0  # T = 8 s: the capacitor holds it
     assert np.max(slow.trace["plant.dc_bus_voltage"]) < 600.0
-
-
-def test_ssp_package_runs_in_fmpy_and_matches_our_master(fmus: Path, tmp_path: Path) -> None:
-    scenario = load_scenario(SCENARIOS / "cartesian_trapezoidal_test_T.toml").with_round_trips(1)
-    point = scenario.points()[7]
-    package = export_ssp(scenario, point, fmus, tmp_path / "system.ssp")
-    with zipfile.ZipFile(package) as archive:
-        names = set(archive.namelist())
-    assert {"SystemStructure.ssd", "resources/parameters.ssv", "resources/ServoPlant.fmu"} <= names
-    ours = run_point(scenario, point, fmus)
-    assert ours.balance_residual <= 1e-6
-    # fmpy's simulate_ssp applies only a given parameter set, and only non-String values: the
-    # Strings (profile "trapezoidal", timing "given", kind "belt") are the FMUs' defaults here
-    parameters = read_ssv(str(package), resource="resources/parameters.ssv")
-    parameters.parameters = [p for p in parameters.parameters if p.type != "String"]
-    stop = scenario.round_trips * 2 * (point.duration + scenario.dwell)
-    rows = simulate_ssp(str(package), stop_time=stop, step_size=scenario.step, parameter_set=parameters)
-    jacobi = float(rows["motor_meter.energy"][-1])
-    assert jacobi == pytest.approx(ours.energy_cosim, rel=0.01)  # Jacobi vs Gauss-Seidel
-    assert float(rows["grid_meter.energy"][-1]) == pytest.approx(ours.energy_grid, rel=0.01)

@@ -1,66 +1,32 @@
-"""The built FMUs in fmpy: validation, units, instances, reset, state, errors, numpy-only host."""
+"""The built FMUs in fmpy: validation, units and enumerations of all five; the pythonfmu planner and meter.
+
+The compiled ServoPlant has its own tests (test_servo_plant.py)."""
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 import textwrap
+import zipfile
 from pathlib import Path
 from xml.etree import ElementTree
 
 import pytest
-from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 from conftest import PLANTS
+from fmu_host import Loaded
 from servo_energy.cycle import CycleSettings, plan_cycle
 from servo_energy.drive.parameters import record_values
 from servo_energy.fmi.build import BUILDS
-from servo_energy.fmi.interfaces import INTERFACES
+from servo_energy.fmi.enumerations import MOTION_LAW, TIMING
+from servo_energy.fmi.interfaces import INTERFACES, METER_CHANNELS
 from servo_energy.plant_record import load_plant
 
 CARTESIAN = record_values(load_plant(PLANTS / "cartesian_axis.toml"))
-
-
-class Loaded:
-    """An FMU instance with name-based access."""
-
-    def __init__(self, fmu: Path, name: str) -> None:
-        self.description = read_model_description(str(fmu))
-        self.refs = {v.name: v.valueReference for v in self.description.modelVariables}
-        self.slave = FMU2Slave(
-            guid=self.description.guid,
-            unzipDirectory=extract(str(fmu)),
-            modelIdentifier=self.description.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
-        self.slave.freeLibrary = lambda: None  # pythonfmu's library must stay loaded (see cosim.py)
-        self.slave.instantiate(loggingOn=True)
-
-    def start(self, reals: dict[str, float], **others: object) -> None:
-        self.slave.setupExperiment(startTime=0.0)
-        self.slave.enterInitializationMode()
-        self.set(reals, **others)
-        self.slave.exitInitializationMode()
-
-    def set(self, reals: dict[str, float], **others: object) -> None:
-        self.slave.setReal([self.refs[k] for k in reals], list(reals.values()))
-        for name, value in others.items():
-            if isinstance(value, str):
-                self.slave.setString([self.refs[name]], [value])
-            elif isinstance(value, bool):
-                self.slave.setBoolean([self.refs[name]], [value])
-            else:
-                self.slave.setInteger([self.refs[name]], [value])
-
-    def get(self, *names: str) -> list[float]:
-        return self.slave.getReal([self.refs[n] for n in names])
-
-    def close(self) -> None:
-        self.slave.terminate()
-        self.slave.freeInstance()
+FMI_DISCARD = 2
 
 
 def all_fmus(folder: Path) -> list[Path]:
@@ -75,7 +41,7 @@ def test_every_fmu_validates_with_zero_problems(fmus: Path) -> None:
 
 def test_every_physical_real_declares_a_defined_si_unit(fmus: Path) -> None:
     for job in BUILDS:
-        with __import__("zipfile").ZipFile(job.path(fmus)) as archive:
+        with zipfile.ZipFile(job.path(fmus)) as archive:
             root = ElementTree.fromstring(archive.read("modelDescription.xml"))
         defined = {u.get("name") for u in root.iter("Unit")}
         specs = {v.name: v for v in INTERFACES[job.model]}
@@ -97,7 +63,14 @@ def test_every_physical_real_declares_a_defined_si_unit(fmus: Path) -> None:
 def test_planner_fmu_follows_the_library_cycle(fmus: Path) -> None:
     planner = Loaded(fmus / "belt" / "TrajectoryPlanner.fmu", "planner")
     planner.start(
-        {"distance": 0.25, "dwell": 0.1, **CARTESIAN}, profile="cycloidal", timing="T", round_trips=2
+        {
+            "distance": 0.25,
+            "dwell": 0.1,
+            **CARTESIAN,
+            "profile": MOTION_LAW.value("cycloidal"),
+            "timing": TIMING.value("T"),
+            "round_trips": 2,
+        }
     )
     cycle = plan_cycle(
         CycleSettings("cycloidal", 0.25, timing="T", dwell=0.1, round_trips=2),
@@ -106,82 +79,120 @@ def test_planner_fmu_follows_the_library_cycle(fmus: Path) -> None:
     assert planner.get("planned_T")[0] == pytest.approx(float(cycle.move.duration), rel=1e-12)
     assert planner.get("energy_round_trip")[0] == pytest.approx(140.10305877307644, rel=1e-9)  # Table 2
     for n in range(1, 400):
-        planner.slave.doStep(currentCommunicationPoint=(n - 1) * 0.01, communicationStepSize=0.01)
+        planner.step((n - 1) * 0.01, 0.01)
         expected = cycle.at_time(n * 0.01)
         assert planner.get("q_ref", "v_ref", "a_ref") == pytest.approx(expected[:3], abs=1e-12)
     planner.close()
 
 
-def test_two_plant_instances_in_one_process_and_reset(fmus: Path) -> None:
-    first = Loaded(fmus / "belt" / "ServoPlant.fmu", "first")
-    second = Loaded(fmus / "belt" / "ServoPlant.fmu", "second")
-    first.start(CARTESIAN)
-    second.start({**CARTESIAN, "load.mass": 10.0})
-    for plant in (first, second):
-        plant.set({"q_ref": 0.001, "v_ref": 0.0, "a_ref": 0.0})
-        for n in range(200):
-            plant.slave.doStep(currentCommunicationPoint=n * 1e-3, communicationStepSize=1e-3)
-    q1, q2 = first.get("q")[0], second.get("q")[0]
-    assert q1 == pytest.approx(0.001, abs=2e-5) and q2 == pytest.approx(0.001, abs=2e-5)
-    assert first.get("energy_electrical")[0] != second.get("energy_electrical")[0]  # different masses
-    # reset and initialise again: back to rest, the same run gives the same numbers
-    first.slave.reset()
-    first.start(CARTESIAN)
-    assert first.get("q", "energy_electrical") == [0.0, 0.0]
-    first.set({"q_ref": 0.001})
-    for n in range(200):
-        first.slave.doStep(currentCommunicationPoint=n * 1e-3, communicationStepSize=1e-3)
-    assert first.get("q")[0] == q1
-    first.close()
-    second.close()
+def test_no_fmu_has_a_string_and_choices_are_enumerations(fmus: Path) -> None:
+    for job in BUILDS:
+        with zipfile.ZipFile(job.path(fmus)) as archive:
+            root = ElementTree.fromstring(archive.read("modelDescription.xml"))
+        assert root.find(".//ScalarVariable/String") is None, job
+        types = {t.get("name"): t for t in root.iter("SimpleType")}
+        for variable in root.iter("ScalarVariable"):
+            spec = next(v for v in INTERFACES[job.model] if v.name == variable.get("name"))
+            if spec.enumeration is not None:  # an Integer of a declared type that names the items
+                element = variable.find("Integer")
+                assert element is not None
+                declared = types[element.get("declaredType")]
+                assert declared.find("Integer").get("max") == str(len(spec.enumeration.items))
+                assert all(item in declared.get("description") for item in spec.enumeration.items)
+        assert root.get("version") and root.get("license") == "MIT"
+        assert root.get("generationTool", "").startswith("servo-energy ")
+        outputs = root.find("ModelStructure/Outputs")
+        assert outputs is not None and all(u.get("dependencies") == "" for u in outputs)
 
 
-def test_state_round_trip_includes_the_hidden_plant_state(fmus: Path) -> None:
-    plant = Loaded(fmus / "belt" / "ServoPlant.fmu", "stateful")
-    plant.start(CARTESIAN)
-    plant.set({"q_ref": 0.002})
+def test_meter_integrates_each_channel_per_eq_11(fmus: Path) -> None:
+    """Known power signals: the energies in closed form (rectangles of the step means)."""
+    meter = Loaded(fmus / "EnergyMeter.fmu", "meter")
+    meter.start({})
+    h = 0.01
+    signals = {
+        "motor": lambda t: 100.0 * math.sin(2.0 * math.pi * t),
+        "grid": lambda t: 50.0,
+        "brake": lambda t: -20.0,
+    }
+    expected = {c: [0.0, 0.0, 0.0] for c in METER_CHANNELS}
     for n in range(100):
-        plant.slave.doStep(currentCommunicationPoint=n * 1e-3, communicationStepSize=1e-3)
-    saved = plant.slave.getFMUstate()
-    names = ("q", "v", "motor_current", "dc_bus_voltage", "energy_electrical", "energy_joule")
-
-    def run_on() -> list[float]:
-        for n in range(100, 250):
-            plant.slave.doStep(currentCommunicationPoint=n * 1e-3, communicationStepSize=1e-3)
-        return plant.get(*names)
-
-    after = run_on()
-    plant.slave.setFMUstate(saved)
-    assert plant.get(*names) != after  # restored, outputs included
-    assert run_on() == after  # the hidden state (integrators, current, bus) came back exactly
-    plant.slave.freeFMUstate(saved)
-    plant.close()
+        powers = {c: f((n + 0.5) * h) for c, f in signals.items()}
+        meter.set({f"{c}_power": p for c, p in powers.items()})
+        meter.step(n * h, h)
+        for c, p in powers.items():
+            expected[c][0] += p * h
+            expected[c][1] += max(p, 0.0) * h
+            expected[c][2] += max(-p, 0.0) * h
+    for c in METER_CHANNELS:
+        got = meter.get(f"{c}_energy", f"{c}_energy_consumed", f"{c}_energy_regenerated")
+        assert got == pytest.approx(expected[c], rel=1e-12, abs=1e-12)
+        assert got[0] == pytest.approx(got[1] - got[2], abs=1e-12)
+    # one full sine period: net 0, consumed = regenerated = 100 W x 1 s / pi
+    assert meter.get("motor_energy")[0] == pytest.approx(0.0, abs=1e-9)
+    assert meter.get("motor_energy_consumed")[0] == pytest.approx(100.0 / math.pi, rel=2e-3)
+    assert meter.get("grid_energy", "brake_energy_regenerated") == pytest.approx([50.0, 20.0])
+    meter.close()
 
 
 @pytest.mark.parametrize(
-    ("fmu", "reals", "strings", "needle"),
+    ("fmu", "values", "needle"),
     [
-        ("belt/ServoPlant.fmu", {"motor.inertia": -1.0}, {}, "motor.inertia = -1.0"),
-        ("belt/ServoPlant.fmu", {}, {"transmission.kind": "gear"}, "transmission.kind = 'gear'"),
-        ("belt/TrajectoryPlanner.fmu", {"T": 1.0, "t1": 0.6}, {}, "t1 + t3 = 1.2"),
-        ("belt/TrajectoryPlanner.fmu", {}, {"profile": "zigzag"}, "profile = 'zigzag'"),
+        ("belt/TrajectoryPlanner.fmu", {"T": 1.0, "t1": 0.6}, "t1 + t3 = 1.2"),
+        ("belt/TrajectoryPlanner.fmu", {"profile": 9}, "profile = 9: must be one of 1 (trapezoidal)"),
+        ("belt/TrajectoryPlanner.fmu", {"transmission.kind": 2}, "transmission.kind = 'gear'"),
+        ("belt/TrajectoryPlanner.fmu", {"distance": 1e300}, "fmi2ExitInitializationMode"),
     ],
 )
-def test_invalid_parameters_are_logged_and_refused(fmus, fmu, reals, strings, needle, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_planner_refusals_are_logged_as_errors_and_steps_discarded(fmus, fmu, values, needle) -> None:  # type: ignore[no-untyped-def]
+    planner = Loaded(fmus / fmu, "bad")
+    planner.start({**CARTESIAN, **values})  # pythonfmu cannot return fmi2Error here: it logs and goes on
+    with pytest.raises(FMICallException) as discarded:
+        planner.step(0.0, 1e-3)
+    assert discarded.value.status == FMI_DISCARD
+    errors = [(category, message) for status, category, message in planner.log if status == 3]
+    assert errors and all(category == "logStatusError" for category, _ in errors)
+    assert any(needle in message for _, message in errors), errors
+    assert all(math.isfinite(x) for x in planner.get("q_ref", "v_ref", "a_ref"))
+    planner.close()
+
+
+@pytest.mark.parametrize(
+    ("fmu", "inputs", "step", "needle"),
+    [
+        ("EnergyMeter.fmu", {"motor_power": math.nan}, 1e-3, "motor_power = nan: must be a finite number"),
+        ("EnergyMeter.fmu", {}, 0.0, "communicationStepSize = 0.0: must be a finite number > 0 s"),
+        ("EnergyMeter.fmu", {}, -1.0, "communicationStepSize = -1.0"),
+        ("belt/TrajectoryPlanner.fmu", {}, math.inf, "communicationStepSize = inf"),
+    ],
+)
+def test_bad_inputs_and_steps_are_discarded_with_a_logged_error(fmus, fmu, inputs, step, needle) -> None:  # type: ignore[no-untyped-def]
     loaded = Loaded(fmus / fmu, "bad")
-    loaded.slave.setupExperiment(startTime=0.0)
-    loaded.slave.enterInitializationMode()
-    loaded.set({**CARTESIAN, **reals}, **strings)
-    with pytest.raises(FMICallException) as error:
-        loaded.slave.exitInitializationMode()
-    # pythonfmu 0.7 returns fmi2Fatal for every Python exception; the message was logged as an error
-    assert error.value.status == 4
-    logged = capsys.readouterr().out
-    assert "[ERROR]" in logged and needle in logged
-    # the host keeps running: another instance works
-    good = Loaded(fmus / "belt" / "ServoPlant.fmu", "good")
-    good.start(CARTESIAN)
-    good.close()
+    loaded.start(CARTESIAN if "Planner" in fmu else {})
+    loaded.set(inputs)
+    with pytest.raises(FMICallException) as discarded:
+        loaded.step(0.0, step)
+    assert discarded.value.status == FMI_DISCARD
+    assert any(s == 3 and c == "logStatusError" and needle in m for s, c, m in loaded.log), loaded.log
+    loaded.close()
+
+
+def test_meter_state_round_trips(fmus: Path) -> None:
+    meter = Loaded(fmus / "EnergyMeter.fmu", "meter")
+    meter.start({})
+    meter.set({"motor_power": 10.0, "grid_power": -3.0})
+    for n in range(10):
+        meter.step(n * 0.1, 0.1)
+    saved = meter.slave.getFMUstate()
+    names = [f"{c}_{q}" for c in METER_CHANNELS for q in ("energy", "energy_consumed", "energy_regenerated")]
+    for n in range(10, 20):
+        meter.step(n * 0.1, 0.1)
+    after = meter.get(*names)
+    meter.slave.setFMUstate(saved)
+    for n in range(10, 20):
+        meter.step(n * 0.1, 0.1)
+    assert meter.get(*names) == after
+    meter.close()
 
 
 def test_planner_fmu_needs_numpy_only(fmus: Path) -> None:
@@ -194,7 +205,7 @@ def test_planner_fmu_needs_numpy_only(fmus: Path) -> None:
                     raise ImportError("scipy is not installed on this host")
         sys.meta_path.insert(0, NoScipy())
         from fmpy import simulate_fmu
-        start = {{"timing": "T", "profile": "trapezoidal", **{CARTESIAN!r}}}
+        start = {{"timing": 2, "profile": 1, **{CARTESIAN!r}}}
         fmu = {str(fmus / "belt" / "TrajectoryPlanner.fmu")!r}
         result = simulate_fmu(fmu, stop_time=0.01, output_interval=0.001, start_values=start,
                               output=["planned_T"])

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 from . import __version__
 from .coefficients import round_trip
 from .energy import report
-from .errors import InputError
+from .errors import BuildError, InputError
 from .laws import PROFILES, get_law
 from .optimize import MODES, optimize
 from .output import optimum_record, print_records, report_record, reproduction_records
@@ -171,13 +171,12 @@ def _optimize(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _fmus(folder: Path, quiet: bool) -> Path:
-    """``folder`` with every FMU built (building the missing ones)."""
-    from .fmi.build import BUILDS, build_fmus
+    """``folder`` with every FMU built and current (rebuilding the missing and the stale ones)."""
+    from .fmi.build import ensure_fmus
 
-    if not all(job.path(folder).is_file() for job in BUILDS):
-        if not quiet:
-            print(f"servo-energy: building the FMUs into {folder}", file=sys.stderr)
-        build_fmus(folder)
+    rebuilt = ensure_fmus(folder)
+    if rebuilt and not quiet:
+        print(f"servo-energy: built {len(rebuilt)} FMUs into {folder} (missing or stale)", file=sys.stderr)
     return folder
 
 
@@ -328,7 +327,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     run: Callable[[argparse.Namespace], dict[str, Any]] = args.run
     try:
         record = run(args)
-    except InputError as exc:
+    except (InputError, BuildError) as exc:
         print(f"servo-energy: error: {exc}", file=sys.stderr)
         return USAGE_ERROR
     if args.json:

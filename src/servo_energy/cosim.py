@@ -18,19 +18,21 @@ import math
 import shutil
 import tempfile
 from collections.abc import Callable, Mapping, Sequence
+from ctypes import Array
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave, fmi2Fatal, fmi2Real, fmi2ValueReference, fmi2Warning
 
 from ._types import FloatArray
 
 __all__ = ["Component", "Connection", "Master", "Trace"]
 
-Value = float | int | bool | str
+Value = float | int | bool
 
 
 @dataclass(frozen=True)
@@ -102,6 +104,7 @@ class _Instance:
             instanceName=component.name,
         )
         self.parameters = component.parameters
+        self.fatal = False
 
     def reference(self, name: str) -> int:
         try:
@@ -109,29 +112,37 @@ class _Instance:
         except KeyError:
             raise KeyError(f"{self.name} has no variable {name!r}") from None
 
-    def reader(self, refs: list[int]) -> Callable[[], list[float]]:
-        """A fast ``getReal(refs)``: the ctypes arrays are built once."""
+    def call(self, function: str) -> Callable[..., int]:
+        """The FMU's raw ``function`` (fmpy's argtypes), raising on a status above fmi2Warning.
+
+        fmpy's wrappers cost a Python call each; the master calls these per step.  After
+        fmi2Fatal the instance is marked, and nothing is called into it again (``fatal``).
+        """
+        raw = getattr(self.slave.dll, function)
+        component = self.slave.component
+
+        def checked(*args: Any) -> int:
+            status: int = raw(component, *args)
+            if status > fmi2Warning:
+                self.fatal = self.fatal or status == fmi2Fatal
+                raise FMICallException(function=function, status=status)
+            return status
+
+        return checked
+
+    def reader(self, refs: list[int]) -> tuple[Callable[[], int], Array[fmi2Real]]:
+        """A ``getReal(refs)`` into a buffer built once: (the call, the buffer it fills)."""
         count = len(refs)
         vr, buffer = (fmi2ValueReference * count)(*refs), (fmi2Real * count)()
-        call, component = self.slave.fmi2GetReal, self.slave.component
+        call = self.call("fmi2GetReal")
+        return (lambda: call(vr, count, buffer)), buffer
 
-        def read() -> list[float]:
-            call(component, vr, count, buffer)
-            values: list[float] = buffer[:]
-            return values
-
-        return read
-
-    def writer(self, refs: list[int]) -> Callable[[list[float]], None]:
-        """A fast ``setReal(refs, values)``: the reference array is built once."""
+    def writer(self, refs: list[int]) -> tuple[Callable[[], int], Array[fmi2Real]]:
+        """A ``setReal(refs)`` from a buffer built once: (the call, the buffer it sends)."""
         count = len(refs)
-        vr, array = (fmi2ValueReference * count)(*refs), fmi2Real * count
-        call, component = self.slave.fmi2SetReal, self.slave.component
-
-        def write(values: list[float]) -> None:
-            call(component, vr, count, array(*values))
-
-        return write
+        vr, buffer = (fmi2ValueReference * count)(*refs), (fmi2Real * count)()
+        call = self.call("fmi2SetReal")
+        return (lambda: call(vr, count, buffer)), buffer
 
     def set_parameters(self) -> None:
         by_type: dict[str, tuple[list[int], list[Any]]] = {}
@@ -146,10 +157,19 @@ class _Instance:
             "Real": self.slave.setReal,
             "Integer": self.slave.setInteger,
             "Boolean": self.slave.setBoolean,
-            "String": self.slave.setString,
         }
         for kind, (refs, values) in by_type.items():
             setters[kind](refs, values)
+
+
+class _Stage(NamedTuple):
+    """One instance's work per step: copy the connected outputs in, set, step, get."""
+
+    copies: list[tuple[int, Array[fmi2Real], int]]  # (input slot, source buffer, source slot)
+    inputs: Array[fmi2Real]
+    set_inputs: Callable[[], int] | None
+    do_step: Callable[..., int]
+    get_outputs: Callable[[], int] | None
 
 
 class Master:
@@ -179,6 +199,8 @@ class Master:
             return self._simulate({i.name: i for i in instances}, start_time, stop_time)
         finally:
             for instance in instances:
+                if instance.fatal:  # FMI: after fmi2Fatal, no call into the instance is allowed
+                    continue
                 with contextlib.suppress(Exception):  # a failed instance cannot terminate
                     instance.slave.terminate()
                 instance.slave.freeInstance()
@@ -203,32 +225,47 @@ class Master:
             sources.append((c.source, reads[c.source].index(c.output)))
         steps = int(round((stop - start) / self.step))
         columns = {f"{c}.{n}": np.empty(steps + 1) for c, n in self.record}
-        slots = [(f"{c}.{n}", c, reads[c].index(n)) for c, n in self.record]
-        values: dict[str, list[float]] = {}
-        readers = {i.name: i.reader(read_refs[i.name]) for i in order if read_refs[i.name]}
-        writers = {i.name: i.writer(feeds[i.name][0]) for i in order if feeds[i.name][0]}
-
-        def advance(instance: _Instance, t: float | None) -> None:
-            name = instance.name
-            if name in writers:
-                writers[name]([values[s][k] for s, k in feeds[name][1]])
-            if t is None:
-                instance.slave.exitInitializationMode()
-            else:
-                instance.slave.fmi2DoStep(instance.slave.component, t, self.step, 1)
-            values[name] = readers[name]() if name in readers else []
+        readers = {i.name: i.reader(read_refs[i.name]) for i in order}
+        writers = {i.name: i.writer(feeds[i.name][0]) for i in order}
+        slots = [(columns[f"{c}.{n}"], readers[c][1], reads[c].index(n)) for c, n in self.record]
+        stages = []
+        for instance in order:
+            set_inputs, inputs = writers[instance.name]
+            copies = [(k, readers[s][1], j) for k, (s, j) in enumerate(feeds[instance.name][1])]
+            stages.append(
+                _Stage(
+                    copies,
+                    inputs,
+                    set_inputs if copies else None,
+                    instance.call("fmi2DoStep"),
+                    readers[instance.name][0] if read_refs[instance.name] else None,
+                )
+            )
 
         def sample(row: int) -> None:
-            for column, component, k in slots:
-                columns[column][row] = values[component][k]
+            for column, buffer, k in slots:
+                column[row] = buffer[k]
 
-        for instance in order:  # initial values flow in order, as the steps do
-            advance(instance, None)
+        for instance, stage in zip(order, stages, strict=True):
+            for k, source, j in stage.copies:  # initial values flow in order, as the steps do
+                stage.inputs[k] = source[j]
+            if stage.set_inputs is not None:
+                stage.set_inputs()
+            instance.slave.exitInitializationMode()
+            if stage.get_outputs is not None:
+                stage.get_outputs()
         sample(0)
+        h = self.step
         for n in range(steps):
-            t = start + n * self.step
-            for instance in order:
-                advance(instance, t)
+            t = start + n * h
+            for copies, inputs, put, do_step, get in stages:
+                for k, source, j in copies:
+                    inputs[k] = source[j]
+                if put is not None:
+                    put()
+                do_step(t, h, 1)
+                if get is not None:
+                    get()
             sample(n + 1)
         time: FloatArray = start + self.step * np.arange(steps + 1, dtype=float)
         return Trace(time=time, signals=columns)

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,13 +25,11 @@ from .coefficients import round_trip
 from .energy import move_energy
 from .errors import InputError
 from .laws import Move, get_law
+from .names import TIMINGS, Timing
 from .optimize import optimize
 from .plant import AxisModel
 
 __all__ = ["Cycle", "CycleSampler", "CycleSettings", "Timing", "plan_cycle"]
-
-Timing = Literal["given", "T", "t1", "both"]
-TIMINGS: tuple[Timing, ...] = ("given", "T", "t1", "both")
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ subclasses built-in errors.
 
 from __future__ import annotations
 
-__all__ = ["InputError", "PlantRecordError", "ProfileError", "RecordError", "ScenarioError"]
+__all__ = ["BuildError", "InputError", "PlantRecordError", "ProfileError", "RecordError", "ScenarioError"]
 
 
 class InputError(ValueError):
@@ -53,3 +53,7 @@ class ScenarioError(RecordError):
 
 class ProfileError(InputError):
     """A motion law was asked for something it does not have (e.g. a ramp time)."""
+
+
+class BuildError(RuntimeError):
+    """An FMU cannot be built here (no C compiler, a failed compile); the message says what to do."""

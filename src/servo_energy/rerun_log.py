@@ -41,9 +41,9 @@ SIGNALS: tuple[tuple[str, str, str, tuple[int, int, int]], ...] = (
     ("power", "grid", "plant.grid_power", (255, 127, 14)),
     ("power", "chopper", "plant.chopper_power", (140, 86, 75)),
     ("dc_bus", "voltage", "plant.dc_bus_voltage", (148, 103, 189)),
-    ("energy", "motor", "motor_meter.energy", (214, 39, 40)),
-    ("energy", "consumed", "motor_meter.energy_consumed", (227, 119, 194)),
-    ("energy", "grid", "grid_meter.energy", (255, 127, 14)),
+    ("energy", "motor", "meter.motor_energy", (214, 39, 40)),
+    ("energy", "consumed", "meter.motor_energy_consumed", (227, 119, 194)),
+    ("energy", "grid", "meter.grid_energy", (255, 127, 14)),
 )
 GROUPS = tuple(dict.fromkeys(group for group, *_ in SIGNALS))
 SUMMARY = (("closed_form", (120, 120, 120)), ("cosim", (31, 119, 180)), ("consumed", (227, 119, 194)))

@@ -1,36 +1,66 @@
-"""Export a scenario's system as an SSP 1.0 package: SystemStructure.ssd, the FMUs, parameter values.
+"""Export a scenario's system as an SSP 1.0 package that other masters run unchanged.
 
-The package holds the planner, the plant and the three meters wired as in
-:func:`servo_energy.sweep.system`, with one sweep point's parameters in
-``resources/parameters.ssv`` bound to the system, so that other FMI tools
-import the same experiment.
+The package holds the planner, the plant and the meter wired as in
+:func:`servo_energy.sweep.system`, with one sweep point's parameters, and is
+written for the masters users have, as each of them reads SSP:
+
+- the SSD ``name`` is an identifier (OMSimulator refuses others); the scenario's
+  title is the System's ``description``;
+- one ParameterBinding per component (``resources/<component>.ssv``, names
+  relative to the component): libcosim applies no system-level binding;
+- every bound parameter is also a ``kind="parameter"`` connector; Enumerations
+  travel as Integers (libcosim refuses ``ssc:Enumeration`` and ``ssv:Enumeration``);
+- the communication step is declared where each master reads it: libcosim's
+  ``com.opensimulationplatform`` FixedStepAlgorithm on the DefaultExperiment,
+  OMSimulator's ``org.openmodelica`` FixedStepMaster on the System (fmpy.ssp reads
+  neither: pass ``step_size``; docs/scenarios.md);
+- the file is written atomically, readable as the umask allows (0644 by default).
 """
 
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 import zipfile
 from pathlib import Path
 from xml.dom import minidom
 from xml.etree import ElementTree
 
-from .cosim import Component, Connection
+from .cosim import Component, Connection, Value
 from .scenario import Scenario, SweepPoint
 from .sweep import system
 
-__all__ = ["export_ssp"]
+__all__ = ["INSPECTED", "export_ssp", "identifier"]
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
-ElementTree.register_namespace("ssd", SSD)
-ElementTree.register_namespace("ssc", SSC)
-ElementTree.register_namespace("ssv", SSV)
+OSP = "http://opensimulationplatform.com/SSP/OSPAnnotations"
+OMS = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"
+for _prefix, _uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV), ("osp", OSP), ("oms", OMS)):
+    ElementTree.register_namespace(_prefix, _uri)
+
+INSPECTED = {
+    "meter": tuple(
+        f"{channel}_{quantity}"
+        for channel in ("motor", "grid", "brake")
+        for quantity in ("energy", "energy_consumed", "energy_regenerated")
+    ),
+    "plant": ("energy_electrical", "energy_grid", "energy_chopper", "energy_balance_residual"),
+    "planner": ("energy_round_trip",),
+}
+"""Outputs exposed as connectors for inspection in the importing tool, by component."""
 
 
 def _tag(namespace: str, name: str) -> str:
     return f"{{{namespace}}}{name}"
+
+
+def identifier(text: str) -> str:
+    """``text`` as an identifier ``[A-Za-z_][A-Za-z0-9_]*`` (OMSimulator's rule for SSD names)."""
+    name = re.sub(r"[^A-Za-z0-9_]+", "_", text).strip("_") or "system"
+    return name if not name[0].isdigit() else f"_{name}"
 
 
 def export_ssp(scenario: Scenario, point: SweepPoint, fmus: Path, target: Path) -> Path:
@@ -38,16 +68,20 @@ def export_ssp(scenario: Scenario, point: SweepPoint, fmus: Path, target: Path) 
     master, stop = system(scenario, point, fmus)
     components, connections = master.components, master.connections
     ssd = _system_structure(scenario, components, connections, master.step, stop)
-    ssv = _parameter_values(components)
     target.parent.mkdir(parents=True, exist_ok=True)
     handle, scratch = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
     os.close(handle)
     try:
         with zipfile.ZipFile(scratch, "w", zipfile.ZIP_DEFLATED) as archive:
             archive.writestr("SystemStructure.ssd", _pretty(ssd))
-            archive.writestr("resources/parameters.ssv", _pretty(ssv))
+            for component in components:
+                if component.parameters:
+                    archive.writestr(f"resources/{component.name}.ssv", _pretty(_parameter_set(component)))
             for fmu in sorted({c.fmu for c in components}):
                 archive.write(fmu, f"resources/{fmu.name}")
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(scratch, 0o666 & ~umask)
         os.replace(scratch, target)
     except BaseException:
         Path(scratch).unlink(missing_ok=True)
@@ -62,10 +96,12 @@ def _system_structure(
     step: float,
     stop: float,
 ) -> ElementTree.Element:
-    root = ElementTree.Element(_tag(SSD, "SystemStructureDescription"), version="1.0", name=scenario.name)
-    system_element = ElementTree.SubElement(root, _tag(SSD, "System"), name="servo_system")
-    bindings = ElementTree.SubElement(system_element, _tag(SSD, "ParameterBindings"))
-    ElementTree.SubElement(bindings, _tag(SSD, "ParameterBinding"), source="resources/parameters.ssv")
+    root = ElementTree.Element(
+        _tag(SSD, "SystemStructureDescription"), version="1.0", name=identifier(scenario.path.stem)
+    )
+    system_element = ElementTree.SubElement(
+        root, _tag(SSD, "System"), name="servo_system", description=scenario.name
+    )
     elements = ElementTree.SubElement(system_element, _tag(SSD, "Elements"))
     for component in components:
         element = ElementTree.SubElement(
@@ -76,17 +112,18 @@ def _system_structure(
             type="application/x-fmu-sharedlibrary",
         )
         connectors = ElementTree.SubElement(element, _tag(SSD, "Connectors"))
-        ports = [("output", c.output) for c in connections if c.source == component.name]
-        ports += [("input", c.input) for c in connections if c.target == component.name]
-        for kind, name in dict.fromkeys(ports):
+        ports = [(c.output, "output", 0.0) for c in connections if c.source == component.name]
+        ports += [(c.input, "input", 0.0) for c in connections if c.target == component.name]
+        ports += [(name, "output", 0.0) for name in INSPECTED.get(component.name, ())]
+        ports += [(name, "parameter", value) for name, value in component.parameters.items()]
+        for name, (kind, value) in {name: (kind, value) for name, kind, value in ports}.items():
             connector = ElementTree.SubElement(connectors, _tag(SSD, "Connector"), name=name, kind=kind)
-            ElementTree.SubElement(connector, _tag(SSC, "Real"))
-        if component.name.endswith("meter"):  # expose the meters' energies for inspection
-            for name in ("energy", "energy_consumed", "energy_regenerated"):
-                connector = ElementTree.SubElement(
-                    connectors, _tag(SSD, "Connector"), name=name, kind="output"
-                )
-                ElementTree.SubElement(connector, _tag(SSC, "Real"))
+            ElementTree.SubElement(connector, _tag(SSC, _ssp_type(value)))
+        if component.parameters:
+            bindings = ElementTree.SubElement(element, _tag(SSD, "ParameterBindings"))
+            ElementTree.SubElement(
+                bindings, _tag(SSD, "ParameterBinding"), source=f"resources/{component.name}.ssv"
+            )
     links = ElementTree.SubElement(system_element, _tag(SSD, "Connections"))
     for c in connections:
         ElementTree.SubElement(
@@ -97,29 +134,46 @@ def _system_structure(
             endElement=c.target,
             endConnector=c.input,
         )
-    # SSP 1.0's DefaultExperiment has no step size: the communication step is given to the
-    # importing tool (fmpy: simulate_ssp(..., step_size=...)), 1 ms here; see docs/scenarios.md
-    del step
-    ElementTree.SubElement(root, _tag(SSD, "DefaultExperiment"), startTime="0", stopTime=repr(stop))
+    master = _annotation(ElementTree.SubElement(system_element, _tag(SSD, "Annotations")), "org.openmodelica")
+    information = ElementTree.SubElement(
+        ElementTree.SubElement(master, _tag(OMS, "Annotations")), _tag(OMS, "SimulationInformation")
+    )
+    ElementTree.SubElement(
+        information, _tag(OMS, "FixedStepMaster"), description="oms-ma", stepSize=repr(step)
+    )
+    experiment = ElementTree.SubElement(
+        root, _tag(SSD, "DefaultExperiment"), startTime="0", stopTime=repr(stop)
+    )
+    algorithm = _annotation(
+        ElementTree.SubElement(experiment, _tag(SSD, "Annotations")), "com.opensimulationplatform"
+    )
+    ElementTree.SubElement(
+        ElementTree.SubElement(algorithm, _tag(OSP, "Algorithm")),
+        _tag(OSP, "FixedStepAlgorithm"),
+        baseStepSize=repr(step),
+    )
     return root
 
 
-def _parameter_values(components: tuple[Component, ...]) -> ElementTree.Element:
-    root = ElementTree.Element(_tag(SSV, "ParameterSet"), version="1.0", name="scenario")
+def _annotation(annotations: ElementTree.Element, kind: str) -> ElementTree.Element:
+    return ElementTree.SubElement(annotations, _tag(SSC, "Annotation"), type=kind)
+
+
+def _ssp_type(value: Value) -> str:
+    """The SSP type of a value: Enumerations are Integers here (see the module docstring)."""
+    if isinstance(value, bool):
+        return "Boolean"
+    return "Integer" if isinstance(value, int) else "Real"
+
+
+def _parameter_set(component: Component) -> ElementTree.Element:
+    root = ElementTree.Element(_tag(SSV, "ParameterSet"), version="1.0", name=component.name)
     parameters = ElementTree.SubElement(root, _tag(SSV, "Parameters"))
-    for component in components:
-        for name, value in component.parameters.items():
-            parameter = ElementTree.SubElement(
-                parameters, _tag(SSV, "Parameter"), name=f"{component.name}.{name}"
-            )
-            if isinstance(value, bool):
-                ElementTree.SubElement(parameter, _tag(SSV, "Boolean"), value=str(value).lower())
-            elif isinstance(value, int):
-                ElementTree.SubElement(parameter, _tag(SSV, "Integer"), value=str(value))
-            elif isinstance(value, float):
-                ElementTree.SubElement(parameter, _tag(SSV, "Real"), value=repr(value))
-            else:
-                ElementTree.SubElement(parameter, _tag(SSV, "String"), value=str(value))
+    for name, value in component.parameters.items():
+        parameter = ElementTree.SubElement(parameters, _tag(SSV, "Parameter"), name=name)
+        kind = _ssp_type(value)
+        text = str(value).lower() if kind == "Boolean" else str(value) if kind == "Integer" else repr(value)
+        ElementTree.SubElement(parameter, _tag(SSV, kind), value=text)
     return root
 
 

@@ -17,12 +17,13 @@ import numpy as np
 from .cosim import Component, Connection, Master, Trace
 from .drive.parameters import record_values
 from .fmi.build import fmu_paths
+from .fmi.enumerations import MOTION_LAW, TIMING, TRANSMISSION_KIND
+from .fmi.interfaces import METER_CHANNELS
 from .scenario import Scenario, SweepPoint
 
 __all__ = ["PointResult", "SweepResult", "run_point", "run_scenario", "system"]
 
 REFERENCES = ("q_ref", "v_ref", "a_ref")
-METERS = {"motor_meter": "motor_power", "grid_meter": "grid_power", "brake_meter": "brake_power"}
 TRACED = (
     ("planner", "q_ref"),
     ("plant", "q"),
@@ -35,11 +36,11 @@ TRACED = (
     ("plant", "grid_power"),
     ("plant", "chopper_power"),
     ("plant", "dc_bus_voltage"),
-    ("motor_meter", "energy"),
-    ("motor_meter", "energy_consumed"),
-    ("motor_meter", "energy_regenerated"),
-    ("grid_meter", "energy"),
-    ("brake_meter", "energy"),
+    ("meter", "motor_energy"),
+    ("meter", "motor_energy_consumed"),
+    ("meter", "motor_energy_regenerated"),
+    ("meter", "grid_energy"),
+    ("meter", "brake_energy"),
     ("plant", "energy_electrical"),
     ("plant", "energy_balance_residual"),
     ("plant", "energy_chopper"),
@@ -124,11 +125,11 @@ def system(scenario: Scenario, point: SweepPoint, fmus: Path) -> tuple[Master, f
     plant = scenario.plant
     kind = plant.transmission.kind
     paths = fmu_paths(fmus, kind)
-    values: dict[str, Any] = {"transmission.kind": kind, **record_values(plant)}
+    values: dict[str, Any] = {"transmission.kind": TRANSMISSION_KIND.value(kind), **record_values(plant)}
     cycle = scenario.cycle(point)
     planner = {
-        "profile": cycle.profile,
-        "timing": "given",
+        "profile": MOTION_LAW.value(cycle.profile),
+        "timing": TIMING.value("given"),
         "distance": cycle.distance,
         "T": cycle.duration,
         "t1": cycle.t1,
@@ -140,10 +141,10 @@ def system(scenario: Scenario, point: SweepPoint, fmus: Path) -> tuple[Master, f
     components = [
         Component("planner", paths["TrajectoryPlanner"], planner),
         Component("plant", paths["ServoPlant"], {**values, **scenario.parameters}),
-        *(Component(meter, paths["EnergyMeter"], {}) for meter in METERS),
+        Component("meter", paths["EnergyMeter"], {}),
     ]
     connections = [Connection("planner", r, "plant", r) for r in REFERENCES] + [
-        Connection("plant", power, meter, "power_in") for meter, power in METERS.items()
+        Connection("plant", f"{channel}_power", "meter", f"{channel}_power") for channel in METER_CHANNELS
     ]
     stop = cycle.round_trips * 2.0 * (cycle.duration + cycle.dwell)
     return Master(components, connections, record=TRACED, step=scenario.step), stop
@@ -162,11 +163,11 @@ def run_point(scenario: Scenario, point: SweepPoint, fmus: Path) -> PointResult:
     residual = float(np.max(np.abs(trace["plant.energy_balance_residual"])))
     return PointResult(
         point=point,
-        energy_cosim=last("motor_meter.energy"),
-        energy_consumed=last("motor_meter.energy_consumed"),
-        energy_regenerated=last("motor_meter.energy_regenerated"),
-        energy_grid=last("grid_meter.energy"),
-        energy_brake_generated=last("brake_meter.energy"),
+        energy_cosim=last("meter.motor_energy"),
+        energy_consumed=last("meter.motor_energy_consumed"),
+        energy_regenerated=last("meter.motor_energy_regenerated"),
+        energy_grid=last("meter.grid_energy"),
+        energy_brake_generated=last("meter.brake_energy"),
         energy_chopper=last("plant.energy_chopper"),
         energy_closed_form=float(trace["planner.energy_round_trip"][-1]),
         balance_residual=residual / abs(electrical) if electrical else residual,

@@ -160,12 +160,12 @@ class Drivetrain:
             back_emf_constant=get("motor.back_emf_constant"),
         )
         load = get("load.mass") if self.kind == "belt" else get("load.inertia")
-        self.inertia = get("motor.inertia") + load * ratio**2  # kg m^2 at the motor
+        self.inertia = get("motor.inertia") + load * (ratio * ratio)  # kg m^2 at the motor
         gravity = load * GRAVITY * math.sin(get("load.incline")) if self.kind == "belt" else 0.0
         self.friction = LoadFriction(
             coulomb=get("friction.coulomb") * ratio,
             brake=get("brake.torque") * ratio,
-            viscous=get("friction.viscous") * ratio**2,
+            viscous=get("friction.viscous") * (ratio * ratio),
             gravity=gravity * ratio,
         )
         self.brake_motor = BrakeMotor(
@@ -223,17 +223,17 @@ class Drivetrain:
     @property
     def kinetic_energy(self) -> float:
         """``J w^2 / 2``, J."""
-        return 0.5 * self.inertia * self.state.speed**2
+        return 0.5 * self.inertia * (self.state.speed * self.state.speed)
 
     @property
     def magnetic_energy(self) -> float:
         """``L i^2 / 2``, J."""
-        return 0.5 * self.winding.inductance * self.state.current**2
+        return 0.5 * self.winding.inductance * (self.state.current * self.state.current)
 
     @property
     def capacitor_energy(self) -> float:
         """``C V^2 / 2``, J."""
-        return 0.5 * self.bus.capacitance * self.state.bus_voltage**2
+        return 0.5 * self.bus.capacitance * (self.state.bus_voltage * self.state.bus_voltage)
 
     def outputs(self) -> dict[str, float]:
         """The plant's outputs, keyed as the FMU's output variables (SI)."""
@@ -354,11 +354,11 @@ class Drivetrain:
             brake_torque = tau_c * share
             motor_ac = u * im
             electrical += h * motor_ac
-            joule += h * r * im * im
-            conversion += h * (ke - kt) * wm * im
+            joule += h * (r * im * im)
+            conversion += h * ((ke - kt) * wm * im)
             friction += h * (b * wm * wm + (tau_c - brake_torque) * wm)
-            brake += h * brake_torque * wm
-            potential += h * gravity * wm
+            brake += h * (brake_torque * wm)
+            potential += h * (gravity * wm)
             i_brake = brake_motor.current(brake_torque)
             brake_joule = brake_motor.resistance * i_brake * i_brake
             generated = brake_torque * wm - brake_joule
@@ -439,7 +439,7 @@ class Drivetrain:
             i_rect = bus.rectifier_current(vm)
             residual = c_h * (v1 - v0) - i_rect + load / vm + g_chop * vm
             slope = c_h + 0.5 * (
-                (1.0 / bus.supply_resistance if i_rect > 0.0 else 0.0) - load / vm**2 + g_chop
+                (1.0 / bus.supply_resistance if i_rect > 0.0 else 0.0) - load / (vm * vm) + g_chop
             )
             delta = residual / slope
             v1 -= delta

@@ -8,22 +8,24 @@ into the same names; the FMU registers exactly these variables.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-from ..plant import Plant
+if TYPE_CHECKING:
+    from ..plant import Plant
 
 __all__ = ["PARAMETERS", "Parameter", "record_values"]
 
 
 @dataclass(frozen=True)
 class Parameter:
-    """One plant parameter: its default, SI unit, bound and meaning."""
+    """One plant parameter: its default, SI unit, lower bound, upper bound (None: none) and meaning."""
 
     name: str
     default: float
     unit: str
     description: str
     bound: Literal["positive", "non_negative", "any"] = "positive"
+    maximum: float | None = None
 
 
 # Units of load-side quantities depend on the transmission: COORDINATE_UNITS resolves
@@ -64,7 +66,7 @@ PARAMETERS: tuple[Parameter, ...] = (
     Parameter("drive.current_bandwidth", 3000.0, "rad/s", "current loop bandwidth"),
     Parameter("drive.position_window", 1e-5, "q", "in-position window: at rest inside it, integrators clear"),
     Parameter("drive.current_limit", 0.0, "A", "current limit; 0: max_torque / K_t, or none", "non_negative"),
-    Parameter("drive.inverter_efficiency", 0.97, "1", "inverter efficiency, both directions"),
+    Parameter("drive.inverter_efficiency", 0.97, "1", "inverter efficiency, both directions", maximum=1.0),
     Parameter("drive.substep", 2.5e-4, "s", "internal integration and inner-loop period (4 kHz)"),
     Parameter("dc_bus.capacitance", 2e-3, "F", "DC-bus capacitance C"),
     Parameter("dc_bus.supply_voltage", 540.0, "V", "rectified grid voltage V_s"),

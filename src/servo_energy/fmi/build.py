@@ -1,41 +1,46 @@
-"""Build the three FMUs with pythonfmu and complete their modelDescription.
+"""Build the five FMUs, and rebuild any whose recorded content hash is stale.
 
-pythonfmu 0.7 writes no ``ModelStructure/InitialUnknowns`` (so ``fmpy validate``
-fails) and no units.  After building, the modelDescription gets: UnitDefinitions
-with SI base units, a ``unit`` on every physical Real, min/max where meaningful,
-InitialUnknowns for every output, and a default experiment at the rigs' 1 ms.
+- **ServoPlant**, compiled C (:mod:`.c_plant`): needs nothing at run time.
+- **TrajectoryPlanner** and **EnergyMeter**, pythonfmu slaves from ``fmu_src/``:
+  they carry servo_energy in their resources and need a Python 3 host with numpy
+  (the meter: Python only).  pythonfmu 0.7 writes no InitialUnknowns, units or
+  enumerations; :func:`~.model_description.complete` adds them.
 
 The planner and the plant declare load-coordinate units, so each is built twice:
-``belt/`` (q in m, forces in N) and ``gear/`` (q in rad, torques in N m); the
-FMU refuses the other kind.  Each FMU carries servo_energy in its resources and
-needs a Python host with numpy only.
+``belt/`` (q in m, forces in N) and ``gear/`` (q in rad, torques in N m); each
+refuses the other kind.  Every FMU records the build hash (its sources and the
+package, with the version) in its modelDescription; :func:`ensure_fmus` rebuilds
+the FMUs whose hash differs from the installed package's.
 """
 
 from __future__ import annotations
 
+import hashlib
 import shutil
 import tempfile
 import zipfile
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
-from xml.dom import minidom
 from xml.etree import ElementTree
 
-from .interfaces import INTERFACES, Variable
+from .. import __version__
+from .c_plant import build_plant
+from .interfaces import INTERFACES
+from .model_description import BuildInfo, build_hash_of, complete
 from .slave import COORDINATE_FILE
-from .units import BASE_UNITS, resolve
 
-__all__ = ["BUILDS", "FmuBuild", "build_fmus", "default_source", "fmu_paths"]
+__all__ = ["BUILDS", "FmuBuild", "build_fmus", "build_hash", "default_source", "ensure_fmus", "fmu_paths"]
 
 PACKAGE = Path(__file__).resolve().parents[1]
 
 
 @dataclass(frozen=True)
 class FmuBuild:
-    """One FMU to build: its model name, script, and load coordinate (None: no load units)."""
+    """One FMU to build: its model, its pythonfmu script (None: the compiled plant), its load coordinate."""
 
     model: str
-    script: str
+    script: str | None
     kind: str | None
 
     def path(self, out: Path) -> Path:
@@ -45,9 +50,9 @@ class FmuBuild:
 
 BUILDS: tuple[FmuBuild, ...] = (
     FmuBuild("TrajectoryPlanner", "servo_trajectory_planner.py", "belt"),
-    FmuBuild("ServoPlant", "servo_plant.py", "belt"),
+    FmuBuild("ServoPlant", None, "belt"),
     FmuBuild("TrajectoryPlanner", "servo_trajectory_planner.py", "gear"),
-    FmuBuild("ServoPlant", "servo_plant.py", "gear"),
+    FmuBuild("ServoPlant", None, "gear"),
     FmuBuild("EnergyMeter", "servo_energy_meter.py", None),
 )
 
@@ -62,82 +67,72 @@ def fmu_paths(out: Path, kind: str) -> dict[str, Path]:
     return {b.model: b.path(out) for b in BUILDS if b.kind in (kind, None)}
 
 
-def build_fmus(out: Path, source: Path | None = None) -> list[Path]:
-    """Build every FMU into ``out`` and return their paths."""
-    from pythonfmu.builder import FmuBuilder  # build-time dependency only
+@cache
+def build_hash(source: Path) -> str:
+    """SHA-256 of the FMU sources under ``source``, the package's Python files and its version."""
+    digest = hashlib.sha256(__version__.encode())
+    files = [(f"fmu_src/{p.relative_to(source)}", p) for p in source.rglob("*") if p.is_file()]
+    files += [(f"servo_energy/{p.relative_to(PACKAGE)}", p) for p in PACKAGE.rglob("*.py")]
+    for name, path in sorted(files):
+        if "__pycache__" in path.parts:
+            continue
+        digest.update(name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
 
+
+def build_fmus(out: Path, source: Path | None = None, jobs: tuple[FmuBuild, ...] = BUILDS) -> list[Path]:
+    """Build ``jobs`` (default: every FMU) into ``out`` and return their paths."""
     source = source or default_source()
+    info = BuildInfo(build_hash(source))
     built = []
-    for job in BUILDS:
+    for job in jobs:
         target = job.path(out)
         target.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(prefix="servo_energy_fmu_") as scratch:
-            extra = [PACKAGE]
-            if job.kind:
-                marker = Path(scratch) / COORDINATE_FILE
-                marker.write_text(job.kind + "\n")
-                extra.append(marker)
-            produced = FmuBuilder.build_FMU(
-                source / job.script, dest=scratch, project_files=extra, canGetAndSetFMUstate=True
-            )
-            shutil.move(str(produced), target)
-        complete_model_description(target, INTERFACES[job.model], job.kind)
+        if job.script is None:
+            assert job.kind is not None
+            build_plant(target, job.kind, source / "servo_plant", info)
+        else:
+            _build_python(job, source, target, info)
         built.append(target)
     return built
 
 
-def complete_model_description(fmu: Path, variables: tuple[Variable, ...], kind: str | None) -> None:
-    """Add units, bounds, InitialUnknowns and a default experiment to ``fmu``'s modelDescription."""
-    with zipfile.ZipFile(fmu) as archive:
-        entries = {name: archive.read(name) for name in archive.namelist()}
-    root = ElementTree.fromstring(entries["modelDescription.xml"])
-    specs = {v.name: v for v in variables}
-    used: set[str] = set()
-    outputs: list[int] = []
-    for index, element in enumerate(root.iter("ScalarVariable"), start=1):
-        spec = specs[element.get("name", "")]
-        value = element[0]
-        if spec.unit is not None:
-            unit = resolve(spec.unit, kind)
-            value.set("unit", unit)
-            used.add(unit)
-        if spec.minimum is not None:
-            value.set("min", _number(spec.minimum))
-        if spec.maximum is not None:
-            value.set("max", _number(spec.maximum))
-        if spec.causality == "output":
-            outputs.append(index)
-    # schema order: CoSimulation, UnitDefinitions, ..., LogCategories, DefaultExperiment, ModelVariables
-    root.insert(_position(root, "CoSimulation") + 1, _unit_definitions(sorted(used)))
-    experiment = ElementTree.Element("DefaultExperiment", startTime="0", stepSize="0.001")
-    root.insert(_position(root, "ModelVariables"), experiment)
-    structure = root.find("ModelStructure")
-    assert structure is not None
-    unknowns = ElementTree.SubElement(structure, "InitialUnknowns")
-    for index in outputs:
-        ElementTree.SubElement(unknowns, "Unknown", index=str(index))
-    text = minidom.parseString(ElementTree.tostring(root, encoding="UTF-8")).toprettyxml(
-        indent="  ", encoding="UTF-8"
-    )
-    entries["modelDescription.xml"] = b"\n".join(line for line in text.splitlines() if line.strip())
-    scratch = fmu.with_suffix(".tmp")
-    with zipfile.ZipFile(scratch, "w", zipfile.ZIP_DEFLATED) as archive:
-        for name, data in entries.items():
-            archive.writestr(name, data)
-    scratch.replace(fmu)
+def ensure_fmus(out: Path, source: Path | None = None) -> list[Path]:
+    """Build the FMUs under ``out`` that are missing or stale; return the paths rebuilt."""
+    source = source or default_source()
+    wanted = build_hash(source)
+    stale = tuple(job for job in BUILDS if _recorded_hash(job.path(out)) != wanted)
+    return build_fmus(out, source, stale) if stale else []
 
 
-def _position(root: ElementTree.Element, tag: str) -> int:
-    return [child.tag for child in root].index(tag)
+def _recorded_hash(fmu: Path) -> str | None:
+    try:
+        with zipfile.ZipFile(fmu) as archive:
+            return build_hash_of(archive.read("modelDescription.xml"))
+    except (OSError, KeyError, zipfile.BadZipFile, ElementTree.ParseError):
+        return None
 
 
-def _unit_definitions(units: list[str]) -> ElementTree.Element:
-    definitions = ElementTree.Element("UnitDefinitions")
-    for name in units:
-        unit = ElementTree.SubElement(definitions, "Unit", name=name)
-        ElementTree.SubElement(unit, "BaseUnit", {k: str(v) for k, v in BASE_UNITS[name].items()})
-    return definitions
+def _build_python(job: FmuBuild, source: Path, target: Path, info: BuildInfo) -> None:
+    """Build a pythonfmu slave and complete its modelDescription."""
+    from pythonfmu.builder import FmuBuilder  # build-time dependency only
 
-
-def _number(value: float) -> str:
-    return repr(float(value)) if not float(value).is_integer() else str(int(value))
+    assert job.script is not None
+    with tempfile.TemporaryDirectory(prefix="servo_energy_fmu_") as scratch:
+        extra = [PACKAGE]
+        if job.kind:
+            marker = Path(scratch) / COORDINATE_FILE
+            marker.write_text(job.kind + "\n")
+            extra.append(marker)
+        produced = FmuBuilder.build_FMU(
+            source / job.script, dest=scratch, project_files=extra, canGetAndSetFMUstate=True
+        )
+        with zipfile.ZipFile(produced) as archive:
+            entries = {name: archive.read(name) for name in archive.namelist() if "__pycache__" not in name}
+        root = ElementTree.fromstring(entries["modelDescription.xml"])
+        entries["modelDescription.xml"] = complete(root, INTERFACES[job.model], job.kind, info)
+        scratch_fmu = Path(scratch) / "completed.fmu"
+        with zipfile.ZipFile(scratch_fmu, "w", zipfile.ZIP_DEFLATED) as archive:
+            for name, data in sorted(entries.items()):
+                archive.writestr(name, data)
+        shutil.move(str(scratch_fmu), target)

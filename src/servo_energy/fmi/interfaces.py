@@ -3,6 +3,8 @@
 Units are FMI unit names (``N.m``, ``rad/s``); the load-coordinate placeholders
 ``q``, ``q/s``, ``q/s2``, ``force``, ``damping``, ``ratio`` resolve to SI units per
 transmission kind (:data:`~servo_energy.drive.parameters.COORDINATE_UNITS`).
+No variable is a String: choices are Enumerations (:mod:`.enumerations`).  Numpy-free,
+so that the EnergyMeter FMU's interpreter never loads numpy.
 """
 
 from __future__ import annotations
@@ -11,10 +13,11 @@ from dataclasses import dataclass
 from typing import Literal
 
 from ..drive.parameters import PARAMETERS
+from .enumerations import MOTION_LAW, TIMING, TRANSMISSION_KIND, Enumeration
 
-__all__ = ["INTERFACES", "METER", "PLANNER", "PLANT", "Variable", "plant_parameters"]
+__all__ = ["INTERFACES", "METER", "METER_CHANNELS", "PLANNER", "PLANT", "Variable", "plant_parameters"]
 
-Kind = Literal["Real", "Integer", "Boolean", "String"]
+Kind = Literal["Real", "Integer", "Boolean", "Enumeration"]
 Causality = Literal["parameter", "input", "output"]
 
 
@@ -27,17 +30,15 @@ class Variable:
     causality: Causality
     description: str
     unit: str | None = None
-    start: float | int | bool | str | None = None
+    start: float | int | bool | None = None
     minimum: float | None = None
     maximum: float | None = None
+    enumeration: Enumeration | None = None
 
 
 def plant_parameters() -> tuple[Variable, ...]:
     """The plant-record parameters, as FMU parameters (shared by plant and planner)."""
-    kind = Variable(
-        "transmission.kind", "String", "parameter", '"belt" (q in m) or "gear" (q in rad)', start="belt"
-    )
-    return (kind,) + tuple(
+    return (choice("transmission.kind", TRANSMISSION_KIND, "belt"),) + tuple(
         Variable(
             p.name,
             "Real",
@@ -46,8 +47,17 @@ def plant_parameters() -> tuple[Variable, ...]:
             p.unit,
             p.default,
             minimum=None if p.bound == "any" else 0.0,
+            maximum=p.maximum,
         )
         for p in PARAMETERS
+    )
+
+
+def choice(name: str, enumeration: Enumeration, start: str) -> Variable:
+    """An Enumeration parameter of ``enumeration``, starting at item ``start``."""
+    text = f"{enumeration.description} ({enumeration.legend()})"
+    return Variable(
+        name, "Enumeration", "parameter", text, start=enumeration.value(start), enumeration=enumeration
     )
 
 
@@ -95,20 +105,8 @@ PLANT: tuple[Variable, ...] = (
 )
 
 PLANNER: tuple[Variable, ...] = (
-    Variable(
-        "profile",
-        "String",
-        "parameter",
-        "trapezoidal, cycloidal, poly345, poly4567 or optimal",
-        start="trapezoidal",
-    ),
-    Variable(
-        "timing",
-        "String",
-        "parameter",
-        'given, or minimum energy: "T" (t1 = t3 = t1_ratio T), "t1" (at T), "both"',
-        start="given",
-    ),
+    choice("profile", MOTION_LAW, "trapezoidal"),
+    choice("timing", TIMING, "given"),
     Variable("distance", "Real", "parameter", "move length L", "q", 0.25, minimum=0.0),
     Variable("T", "Real", "parameter", "move time (timing given or t1)", "s", 1.0, minimum=0.0),
     Variable("t1", "Real", "parameter", "acceleration time (timing given)", "s", 0.3, minimum=0.0),
@@ -130,23 +128,20 @@ PLANNER: tuple[Variable, ...] = (
     Variable("finished", "Boolean", "output", "true once every round trip is done"),
 )
 
-METER: tuple[Variable, ...] = (
-    Variable(
-        "use_power",
-        "Boolean",
-        "parameter",
-        "integrate power_in (true) or voltage x current (false)",
-        start=True,
-    ),
-    Variable("voltage", "Real", "input", "voltage", "V", 0.0),
-    Variable("current", "Real", "input", "current", "A", 0.0),
-    Variable("power_in", "Real", "input", "power (e.g. a step-mean power)", "W", 0.0),
-    *_outputs(
-        ("power", "W", "measured power"),
-        ("energy", "J", "net energy int P dt"),
-        ("energy_consumed", "J", "int max(P, 0) dt (the paper's Eq. 11)"),
-        ("energy_regenerated", "J", "int max(-P, 0) dt"),
-    ),
+METER_CHANNELS = ("motor", "grid", "brake")
+"""The EnergyMeter's channels: each integrates the plant output ``<channel>_power``."""
+
+METER: tuple[Variable, ...] = tuple(
+    variable
+    for channel in METER_CHANNELS
+    for variable in (
+        Variable(f"{channel}_power", "Real", "input", f"{channel} power, mean over the step", "W", 0.0),
+        *_outputs(
+            (f"{channel}_energy", "J", f"{channel}: net energy int P dt"),
+            (f"{channel}_energy_consumed", "J", f"{channel}: int max(P, 0) dt (the paper's Eq. 11)"),
+            (f"{channel}_energy_regenerated", "J", f"{channel}: int max(-P, 0) dt"),
+        ),
+    )
 )
 
 INTERFACES: dict[str, tuple[Variable, ...]] = {

@@ -3,25 +3,43 @@
 pythonfmu's loader finds a slave by the literal ``class Name(Fmi2Slave):`` in
 its script, so the scripts subclass ``Fmi2Slave`` directly and call these
 functions instead of inheriting them.
+
+Errors: pythonfmu 0.7's binary turns any Python exception into fmi2Fatal, logged
+with a NULL category (which aborts OMSimulator's process), and ``False`` from
+``do_step`` into fmi2Discard.  So no exception leaves a slave: :func:`guard` logs
+it as fmi2Error with the category ``logStatusError``, remembers it, and every
+later step returns ``False`` (fmi2Discard) with the same message.  Numpy-free.
 """
 
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Callable, Iterable, MutableMapping
 from pathlib import Path
 from typing import Any
 
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
 
 from ..drive.parameters import PARAMETERS
 from ..errors import InputError
+from .enumerations import TRANSMISSION_KIND
 from .interfaces import Variable
 
-__all__ = ["coordinate", "fail", "get_state", "plant_values", "register", "set_state"]
+__all__ = [
+    "built_kind",
+    "check_coordinate",
+    "check_finite",
+    "check_step",
+    "get_state",
+    "guard",
+    "plant_values",
+    "register",
+    "set_state",
+]
 
-_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "Enumeration": Integer}
 _CAUSALITY = {
     "parameter": Fmi2Causality.parameter,
     "input": Fmi2Causality.input,
@@ -56,7 +74,7 @@ def register(slave: Fmi2Slave, variables: Iterable[Variable], store: MutableMapp
 
 
 def _zero(var: Variable) -> Any:
-    return {"Real": 0.0, "Integer": 0, "Boolean": False, "String": ""}[var.kind]
+    return {"Real": 0.0, "Integer": 0, "Boolean": False, "Enumeration": 1}[var.kind]
 
 
 def _getter(store: MutableMapping[str, Any], name: str) -> Callable[[], Any]:
@@ -72,10 +90,11 @@ def _setter(store: MutableMapping[str, Any], name: str) -> Callable[[Any], None]
 
 def plant_values(store: MutableMapping[str, Any]) -> tuple[str, dict[str, float]]:
     """``(transmission.kind, {parameter: value})`` from the FMU's variables."""
-    return str(store["transmission.kind"]), {p.name: float(store[p.name]) for p in PARAMETERS}
+    kind = TRANSMISSION_KIND.item("transmission.kind", store["transmission.kind"])
+    return kind, {p.name: float(store[p.name]) for p in PARAMETERS}
 
 
-def coordinate(slave: Fmi2Slave) -> str | None:
+def built_kind(slave: Fmi2Slave) -> str | None:
     """The transmission kind this FMU was built for (``None`` outside a built FMU)."""
     if slave.resources is None:
         return None
@@ -85,7 +104,7 @@ def coordinate(slave: Fmi2Slave) -> str | None:
 
 def check_coordinate(slave: Fmi2Slave, kind: str) -> None:
     """Refuse a transmission kind other than the one whose units the FMU declares."""
-    built = coordinate(slave)
+    built = built_kind(slave)
     if built is not None and kind != built:
         raise InputError(
             "transmission.kind",
@@ -94,14 +113,33 @@ def check_coordinate(slave: Fmi2Slave, kind: str) -> None:
         )
 
 
-def fail(slave: Fmi2Slave, error: InputError) -> None:
-    """Log ``error`` (naming the variable and value) as an fmi2Error message, then abort the call.
+def check_step(step_size: float) -> None:
+    """Refuse a communication step that is not a finite number > 0 s."""
+    if not (math.isfinite(step_size) and step_size > 0.0):
+        raise InputError("communicationStepSize", step_size, "must be a finite number > 0 s")
 
-    pythonfmu 0.7 returns fmi2Fatal for any Python exception; the message is in
-    the log with status fmi2Error and the host process keeps running.
+
+def check_finite(values: dict[str, float]) -> None:
+    """Refuse the first value of ``values`` that is not a finite number."""
+    for name, value in values.items():
+        if not math.isfinite(value):
+            raise InputError(name, value, "must be a finite number")
+
+
+def guard(slave: Any, call: str, action: Callable[..., None], *args: float) -> bool:
+    """Run ``action(*args)``; on any exception log it as fmi2Error and return False (module docstring).
+
+    After one failure the instance stays failed: ``slave.failure`` holds the message.
     """
-    slave.log(f"{slave.instance_name}: {error}", Fmi2Status.error)
-    raise error
+    if getattr(slave, "failure", None) is None:
+        try:
+            action(*args)
+            return True
+        except Exception as error:  # every exception: none may reach pythonfmu's binary
+            reason = str(error) if isinstance(error, InputError) else f"{type(error).__name__}: {error}"
+            slave.failure = f"{call}: {reason}"
+    slave.log(f"{slave.instance_name}: {slave.failure}", Fmi2Status.error, "logStatusError")
+    return False
 
 
 def get_state(base: dict[str, Any], hidden: Any) -> dict[str, Any]:

@@ -7,6 +7,7 @@ import math
 from .._types import Real
 from ..coefficients import EnergyCoefficients
 from ..errors import InputError
+from ..names import PROFILES
 from .base import Kinematics, MotionLaw, Move
 from .optimal import OptimalLaw
 from .polynomial import Poly345, Poly4567, PolynomialLaw
@@ -28,8 +29,6 @@ __all__ = [
     "has_ramp_times",
 ]
 
-PROFILES = ("trapezoidal", "cycloidal", "poly345", "poly4567", "optimal")
-"""Names accepted by :func:`get_law` and the CLI's ``--profile``."""
 
 _FIXED_LAWS: dict[str, MotionLaw] = {
     law.name: law for law in (Trapezoidal(), Cycloidal(), Poly345(), Poly4567())

@@ -1,0 +1,333 @@
+"""The compiled ServoPlant FMU: the Python drivetrain is its executable specification.
+
+Every output of the C plant, at every step of every shipped scenario, equals the
+Python drivetrain's fed with the same references; it runs in a plain C host with
+no Python; it refuses bad parameters, inputs, steps and call orders with fmi2Error
+and a logged message; its state round-trips; fmpy rebuilds it from its sources.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+
+from conftest import ROOT
+from fmu_host import Loaded
+from servo_energy.cycle import CycleSampler, plan_cycle
+from servo_energy.drive.drivetrain import Drivetrain, DrivetrainParameters
+from servo_energy.drive.parameters import record_values
+from servo_energy.fmi.build import BUILDS, build_fmus, build_hash, default_source, ensure_fmus
+from servo_energy.fmi.enumerations import TRANSMISSION_KIND
+from servo_energy.fmi.interfaces import PLANT
+from servo_energy.scenario import load_scenario
+
+SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
+OUTPUTS = [v.name for v in PLANT if v.causality == "output"]
+FMI_ERROR = 3
+
+
+def specification_run(
+    scenario_path: Path, step: float = 1e-3
+) -> tuple[dict[str, float], np.ndarray, np.ndarray]:
+    """(parameters, references per step, the Python drivetrain's outputs per step) of one round trip."""
+    scenario = load_scenario(scenario_path)
+    point = scenario.points()[len(scenario.points()) // 2]
+    kind = scenario.plant.transmission.kind
+    values = {**record_values(scenario.plant), **scenario.parameters}
+    parameters = DrivetrainParameters(kind, values)
+    settings = scenario.cycle(point)
+    cycle = plan_cycle(settings, parameters.axis())
+    sampler = CycleSampler(cycle)
+    plant = Drivetrain(parameters)
+    start = cycle.at_time(0.0)[:3]
+    plant.start(*start)
+    steps = int(round(2.0 * (settings.duration + settings.dwell) / step))
+    references = np.empty((steps + 1, 3))
+    outputs = np.empty((steps + 1, len(OUTPUTS)))
+    references[0] = start
+    outputs[0] = [plant.outputs()[name] for name in OUTPUTS]
+    for n in range(steps):
+        q, v, a, _ = sampler.sample((n + 1) * step, step)
+        plant.step(step, q, v, a)
+        references[n + 1] = (q, v, a)
+        outputs[n + 1] = [plant.outputs()[name] for name in OUTPUTS]
+    return {"transmission.kind": TRANSMISSION_KIND.value(kind), **values}, references, outputs
+
+
+def compiled_run(fmu: Path, parameters: dict[str, float], references: np.ndarray, step: float) -> np.ndarray:
+    """The C plant's outputs per step, fed ``references``."""
+    plant = Loaded(fmu, "plant")
+    plant.slave.setupExperiment(startTime=0.0)
+    plant.slave.enterInitializationMode()
+    plant.set({**parameters, **dict(zip(("q_ref", "v_ref", "a_ref"), references[0], strict=True))})
+    plant.slave.exitInitializationMode()
+    refs = [plant.refs[n] for n in ("q_ref", "v_ref", "a_ref")]
+    outs = [plant.refs[n] for n in OUTPUTS]
+    result = np.empty((len(references), len(OUTPUTS)))
+    result[0] = plant.slave.getReal(outs)
+    for n in range(1, len(references)):
+        plant.slave.setReal(refs, list(references[n]))
+        plant.step((n - 1) * step, step)
+        result[n] = plant.slave.getReal(outs)
+    plant.close()
+    return result
+
+
+def assert_same_traces(compiled: np.ndarray, specification: np.ndarray, rel: float = 1e-9) -> None:
+    """Every output within ``rel`` of its own scale (its largest magnitude over the run)."""
+    scale = np.maximum(np.max(np.abs(specification), axis=0), 1e-300)
+    worst = np.max(np.abs(compiled - specification), axis=0) / scale
+    bad = {name: float(w) for name, w in zip(OUTPUTS, worst, strict=True) if w > rel}
+    assert not bad, bad
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS, ids=lambda p: p.stem)
+def test_compiled_plant_equals_the_python_specification(fmus: Path, scenario: Path) -> None:
+    parameters, references, specification = specification_run(scenario)
+    kind = TRANSMISSION_KIND.item("kind", int(parameters["transmission.kind"]))
+    compiled = compiled_run(fmus / kind / "ServoPlant.fmu", parameters, references, 1e-3)
+    assert_same_traces(compiled, specification)
+    # and the balance closes in the compiled plant
+    electrical = np.max(np.abs(compiled[:, OUTPUTS.index("energy_electrical")]))
+    assert np.max(np.abs(compiled[:, OUTPUTS.index("energy_balance_residual")])) <= 1e-12 * electrical
+
+
+def test_binary_needs_no_python_and_only_old_glibc(fmus: Path) -> None:
+    binary = Path(extract(str(fmus / "belt" / "ServoPlant.fmu"))) / "binaries" / "linux64" / "ServoPlant.so"
+    needed = subprocess.run(["objdump", "-p", str(binary)], capture_output=True, text=True, check=True).stdout
+    libraries = {line.split()[1] for line in needed.splitlines() if line.strip().startswith("NEEDED")}
+    assert libraries <= {"libm.so.6", "libc.so.6"}, libraries
+    symbols = subprocess.run(
+        ["objdump", "-T", str(binary)], capture_output=True, text=True, check=True
+    ).stdout
+    versions = {(int(major), int(minor)) for major, minor in re.findall(r"GLIBC_(\d+)\.(\d+)", symbols)}
+    assert versions
+    assert max(versions) <= (2, 14), versions  # docs/fmus.md states this floor
+
+
+def test_a_plain_c_host_runs_it_without_python(fmus: Path, tmp_path: Path) -> None:
+    host = tmp_path / "c_host"
+    compiled = subprocess.run(
+        ["cc", "-std=c99", "-O2", "-o", str(host), str(ROOT / "tests" / "c_host.c"), "-ldl"],
+        capture_output=True,
+        text=True,
+    )
+    assert compiled.returncode == 0, compiled.stderr
+    scenario = ROOT / "scenarios" / "bench_direct_test_T.toml"
+    parameters, references, specification = specification_run(scenario)
+    fmu = fmus / "gear" / "ServoPlant.fmu"
+    unzipped = Path(extract(str(fmu)))
+    description = read_model_description(str(fmu))
+    reals = {v.name: v.valueReference for v in description.modelVariables if v.type == "Real"}
+    lines = [f"{reals[name]} {value!r}" for name, value in parameters.items() if name in reals]
+    lines += ["run"] + [" ".join(repr(float(x)) for x in row) for row in references[1:]]
+    binary = unzipped / "binaries" / "linux64" / "ServoPlant.so"
+    inputs = [str(reals[name]) for name in ("q_ref", "v_ref", "a_ref")]
+    done = subprocess.run(
+        [str(host), str(binary), description.guid, "0.001", str(len(reals)), *inputs],
+        input="\n".join(lines) + "\n",
+        capture_output=True,
+        text=True,
+        env={"PATH": "/usr/bin:/bin"},  # no Python anywhere near it
+        timeout=60,
+    )
+    assert done.returncode == 0, done.stderr
+    table = np.array([[float(x) for x in row.split()] for row in done.stdout.splitlines()])
+    assert table.shape == (len(references), len(reals))
+    ours = table[:, [reals[n] for n in OUTPUTS]]
+    assert_same_traces(ours, specification)
+
+
+CARTESIAN = {
+    "transmission.kind": 1,
+    **record_values(load_scenario(ROOT / "scenarios" / "cartesian_trapezoidal_test_T.toml").plant),
+}
+
+
+@pytest.mark.parametrize(
+    ("values", "needle"),
+    [
+        ({"motor.inertia": -1.0}, "motor.inertia = -1 kg.m2: must be > 0"),
+        ({"drive.inverter_efficiency": 1.5}, "drive.inverter_efficiency = 1.5 1: must be <= 1"),
+        ({"load.incline": float("nan")}, "load.incline = nan rad: must be finite"),
+        ({"transmission.kind": 2}, "transmission.kind = 2 (gear): this FMU declares units for belt"),
+        ({"transmission.kind": 7}, "transmission.kind = 7: must be 1 (belt) or 2 (gear)"),
+        ({"dc_bus.chopper_off": 700.0}, "dc_bus.chopper_off = 700 V: must lie between"),
+        ({"drive.substep": 1e-2}, "drive.current_bandwidth = 3000 rad/s: too high for drive.substep"),
+        ({"load.inertia": 0.5}, "load.inertia = 0.5 kg.m2: not used with a belt"),
+    ],
+)
+def test_invalid_parameters_return_fmi2error_with_a_logged_reason(
+    fmus: Path, values: dict, needle: str
+) -> None:  # type: ignore[type-arg]
+    plant = Loaded(fmus / "belt" / "ServoPlant.fmu", "bad")
+    plant.slave.setupExperiment(startTime=0.0)
+    plant.slave.enterInitializationMode()
+    with pytest.raises(FMICallException) as refused:
+        plant.set({**CARTESIAN, **values})
+        plant.slave.exitInitializationMode()
+    assert refused.value.status == FMI_ERROR
+    assert any(
+        status == FMI_ERROR and category == "logStatusError" and needle in message
+        for status, category, message in plant.log
+    ), plant.log
+    # in the error state it refuses to step, and it can be reset and used again
+    with pytest.raises(FMICallException):
+        plant.step(0.0, 1e-3)
+    plant.slave.reset()
+    plant.start(CARTESIAN)
+    plant.step(0.0, 1e-3)
+    plant.close()
+
+
+@pytest.mark.parametrize(
+    ("action", "needle"),
+    [
+        (lambda p: p.set({"q_ref": float("nan")}), "q_ref = nan m: must be finite"),
+        (lambda p: p.step(0.0, 0.0), "communicationStepSize = 0 s"),
+        (lambda p: p.step(0.0, float("inf")), "communicationStepSize = inf s"),
+        (lambda p: p.step(0.0, 1e3), "needs 4000000 sub-steps of drive.substep = 0.00025 s, at most 1000000"),
+        (lambda p: p.set({"motor.inertia": 0.01}), "motor.inertia = 0.01 kg.m2: a fixed parameter"),
+        (lambda p: p.slave.setString([0], ["belt"]), "fmi2SetString: value reference 0 does not exist"),
+    ],
+)
+def test_bad_inputs_and_steps_are_refused(fmus: Path, action, needle: str) -> None:  # type: ignore[no-untyped-def]
+    plant = Loaded(fmus / "belt" / "ServoPlant.fmu", "plant")
+    plant.start(CARTESIAN)
+    with pytest.raises(FMICallException) as refused:
+        action(plant)
+    assert refused.value.status == FMI_ERROR
+    assert any(needle in message for _, _, message in plant.log), plant.log
+    plant.close()
+
+
+def test_calls_in_the_wrong_state_are_refused(fmus: Path) -> None:
+    plant = Loaded(fmus / "belt" / "ServoPlant.fmu", "early")
+    with pytest.raises(FMICallException):
+        plant.step(0.0, 1e-3)  # before initialisation
+    with pytest.raises(FMICallException):
+        plant.slave.exitInitializationMode()
+    assert any("fmi2DoStep: not allowed in state instantiated" in m for _, _, m in plant.log)
+    plant.start(CARTESIAN)
+    plant.step(0.0, 1e-3)
+    assert all(np.isfinite(plant.get(*OUTPUTS)))
+    plant.close()
+
+
+def test_diverging_parameters_are_refused_not_returned_as_nan(fmus: Path) -> None:
+    plant = Loaded(fmus / "belt" / "ServoPlant.fmu", "unstable")
+    # a DC bus of 1e-300 F: its Newton step divides by nothing and the bus voltage is lost
+    plant.start({**CARTESIAN, "dc_bus.capacitance": 1e-300})
+    plant.set({"q_ref": 0.01, "v_ref": 0.1})
+    with pytest.raises(FMICallException) as refused:
+        for n in range(50):
+            plant.step(n * 1e-3, 1e-3)
+    assert refused.value.status == FMI_ERROR
+    assert any("the plant diverged" in m for _, _, m in plant.log)
+    plant.close()
+
+
+def test_state_get_set_and_serialize_round_trip_exactly(fmus: Path) -> None:
+    plant = Loaded(fmus / "belt" / "ServoPlant.fmu", "stateful")
+    plant.start(CARTESIAN)
+    plant.set({"q_ref": 0.002})
+    for n in range(100):
+        plant.step(n * 1e-3, 1e-3)
+    saved = plant.slave.getFMUstate()
+    serialized = plant.slave.serializeFMUstate(saved)
+
+    def run_on() -> list[float]:
+        for n in range(100, 250):
+            plant.step(n * 1e-3, 1e-3)
+        return plant.get(*OUTPUTS)
+
+    after = run_on()
+    plant.slave.setFMUstate(saved)
+    assert run_on() == after  # the hidden state (integrators, current, bus) came back exactly
+    other = Loaded(fmus / "belt" / "ServoPlant.fmu", "restored")
+    restored = other.slave.deSerializeFMUstate(serialized)
+    other.slave.setFMUstate(restored)
+    for n in range(100, 250):
+        other.step(n * 1e-3, 1e-3)
+    assert other.get(*OUTPUTS) == after  # a serialized state restores in another instance
+    for fmu, state in ((plant, saved), (other, restored)):
+        fmu.slave.freeFMUstate(state)
+    with pytest.raises(FMICallException):
+        other.slave.deSerializeFMUstate(serialized[:-1])
+    plant.close()
+    other.close()
+
+
+def test_instances_are_independent_and_reset_restarts(fmus: Path) -> None:
+    first = Loaded(fmus / "belt" / "ServoPlant.fmu", "first")
+    second = Loaded(fmus / "belt" / "ServoPlant.fmu", "second")
+    first.start(CARTESIAN)
+    second.start({**CARTESIAN, "load.mass": 10.0})
+    for plant in (first, second):
+        plant.set({"q_ref": 0.001})
+        for n in range(200):
+            plant.step(n * 1e-3, 1e-3)
+    q1, e1 = first.get("q", "energy_electrical")
+    assert q1 == pytest.approx(0.001, abs=2e-5) and second.get("q")[0] == pytest.approx(0.001, abs=2e-5)
+    assert e1 != second.get("energy_electrical")[0]
+    first.slave.reset()
+    first.start(CARTESIAN)
+    assert first.get("q", "energy_electrical") == [0.0, 0.0]
+    first.set({"q_ref": 0.001})
+    for n in range(200):
+        first.step(n * 1e-3, 1e-3)
+    assert first.get("q", "energy_electrical") == [q1, e1]
+    first.close()
+    second.close()
+
+
+def test_fmpy_rebuilds_it_from_its_sources_alone(fmus: Path, tmp_path: Path) -> None:
+    from fmpy.build import build_platform_binary
+
+    if shutil.which("cmake") is None:
+        pytest.skip("fmpy's rebuild needs cmake (apt-get install cmake)")
+    fmu = fmus / "belt" / "ServoPlant.fmu"
+    stripped = tmp_path / "ServoPlant.fmu"
+    with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(stripped, "w") as target:
+        for name in source.namelist():
+            if not name.startswith("binaries/"):
+                target.writestr(name, source.read(name))
+    unzipped = tmp_path / "unzipped"
+    extract(str(stripped), unzipdir=str(unzipped))
+    build_platform_binary(unzipped)
+    assert (unzipped / "binaries" / "linux64" / "ServoPlant.so").is_file()
+    rebuilt = tmp_path / "rebuilt.fmu"
+    with zipfile.ZipFile(rebuilt, "w") as archive:
+        for path in sorted(p for p in unzipped.rglob("*") if p.is_file()):
+            archive.write(path, path.relative_to(unzipped).as_posix())
+    parameters, references, _ = specification_run(ROOT / "scenarios" / "cartesian_cycloidal_test_T.toml")
+    ours = compiled_run(fmu, parameters, references[:800], 1e-3)
+    theirs = compiled_run(rebuilt, parameters, references[:800], 1e-3)
+    assert np.array_equal(ours, theirs)
+
+
+def test_guid_is_derived_from_the_content_and_stale_fmus_are_rebuilt(fmus: Path, tmp_path: Path) -> None:
+    guids = {job.path(fmus): read_model_description(str(job.path(fmus))).guid for job in BUILDS}
+    assert guids[fmus / "belt" / "ServoPlant.fmu"] != guids[fmus / "gear" / "ServoPlant.fmu"]
+    again = tmp_path / "again"
+    plant_jobs = tuple(job for job in BUILDS if job.script is None)
+    build_fmus(again, jobs=plant_jobs)
+    for job in plant_jobs:
+        assert read_model_description(str(job.path(again))).guid == guids[job.path(fmus)]
+    # up to date: nothing is rebuilt; a changed source: everything is
+    assert ensure_fmus(fmus) == []
+    source = tmp_path / "fmu_src"
+    shutil.copytree(default_source(), source, ignore=shutil.ignore_patterns("__pycache__"))
+    with (source / "servo_plant" / "winding.c").open("a") as changed:
+        changed.write("/* a change */\n")
+    assert build_hash(source) != build_hash(default_source())
+    rebuilt = ensure_fmus(again, source)
+    assert sorted(rebuilt) == sorted(job.path(again) for job in BUILDS)
