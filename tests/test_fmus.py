@@ -13,6 +13,7 @@ from pathlib import Path
 from xml.etree import ElementTree
 
 import pytest
+from fmpy import extract
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
@@ -218,3 +219,29 @@ def test_planner_fmu_needs_numpy_only(fmus: Path) -> None:
     assert float(planned) == pytest.approx(1.3713682224508494, rel=1e-9)  # Table 2's T*
     assert scipy_loaded == "False"
     assert "resources" in origin  # the copy of servo_energy inside the FMU
+
+
+def test_meter_fmu_needs_python_only(fmus: Path, tmp_path: Path) -> None:
+    """The meter's slave, loaded from the FMU's resources as pythonfmu loads it, with numpy unimportable."""
+    resources = Path(extract(str(fmus / "EnergyMeter.fmu"), unzipdir=str(tmp_path))) / "resources"
+    script = textwrap.dedent(f"""
+        import sys
+        class NoNumpy:
+            def find_spec(self, name, path=None, target=None):
+                if name == "numpy" or name.startswith("numpy."):
+                    raise ImportError("numpy is not installed on this host")
+        sys.meta_path.insert(0, NoNumpy())
+        sys.path.insert(0, {str(resources)!r})
+        from servo_energy_meter import EnergyMeter
+        meter = EnergyMeter(instance_name="meter", resources={str(resources)!r})
+        meter.values["grid_power"] = 20.0
+        for n in range(10):
+            assert meter.do_step(n * 0.1, 0.1)
+        import servo_energy
+        print(meter.values["grid_energy"], "numpy" in sys.modules, servo_energy.__file__)
+    """)
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    energy, numpy_loaded, origin = done.stdout.split()[-3:]
+    assert float(energy) == pytest.approx(20.0) and numpy_loaded == "False"
+    assert str(resources) in origin  # the copy of servo_energy inside the FMU

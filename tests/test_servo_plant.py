@@ -8,9 +8,11 @@ and a logged message; its state round-trips; fmpy rebuilds it from its sources.
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -331,3 +333,20 @@ def test_guid_is_derived_from_the_content_and_stale_fmus_are_rebuilt(fmus: Path,
     assert build_hash(source) != build_hash(default_source())
     rebuilt = ensure_fmus(again, source)
     assert sorted(rebuilt) == sorted(job.path(again) for job in BUILDS)
+
+
+def test_no_c_compiler_is_one_line_saying_what_to_install(tmp_path: Path) -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "servo_energy", "build-fmus", "--out", str(tmp_path / "fmus")],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "CC": "no-such-compiler-cc"},
+        timeout=300,
+    )
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert (
+        len(lines) == 1
+        and "no C compiler 'no-such-compiler-cc'" in lines[0]
+        and "apt-get install gcc" in lines[0]
+    )
