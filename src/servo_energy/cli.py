@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import shutil
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
-from . import __version__
+from . import __version__, shipped
 from .coefficients import round_trip
 from .energy import report
 from .errors import BuildError, InputError
@@ -32,7 +34,15 @@ if TYPE_CHECKING:
 __all__ = ["main"]
 
 USAGE_ERROR = 2
-DEFAULT_FMUS = Path("build/fmus")
+
+
+def default_fmus() -> Path:
+    """Where the FMUs are built by default: the user's cache (absolute, so Dask workers agree)."""
+    cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return (cache / "servo-energy" / "fmus").absolute()
+
+
+DEFAULT_FMUS = default_fmus()
 
 
 class _Parser(argparse.ArgumentParser):
@@ -77,7 +87,10 @@ def _parser() -> argparse.ArgumentParser:
 
     run = commands.add_parser("run", help="co-simulate a scenario's sweep through the FMUs")
     run.add_argument(
-        "scenario", type=Path, help="scenario file, e.g. scenarios/cartesian_trapezoidal_test_T.toml"
+        "scenario",
+        type=Path,
+        help="scenario file, or the name of a shipped one (servo-energy examples), "
+        "e.g. cartesian_trapezoidal_test_T",
     )
     run.add_argument("--out", type=Path, help="write result.json, points.csv and traces/ here")
     run.add_argument("--fmus", type=Path, default=DEFAULT_FMUS, help="built FMUs (built here when missing)")
@@ -97,12 +110,17 @@ def _parser() -> argparse.ArgumentParser:
     run.set_defaults(run=_run)
 
     ssp = commands.add_parser("export-ssp", help="the scenario's system as an SSP 1.0 package")
-    ssp.add_argument("scenario", type=Path, help="scenario file")
+    ssp.add_argument("scenario", type=Path, help="scenario file, or the name of a shipped one")
     ssp.add_argument("-o", "--output", type=Path, required=True, help="the .ssp file to write")
     ssp.add_argument("--point", type=int, default=0, help="which sweep point's parameters (default 0)")
     ssp.add_argument("--fmus", type=Path, default=DEFAULT_FMUS, help="built FMUs (built here when missing)")
     ssp.add_argument("--json", action="store_true", help="print one JSON object")
     ssp.set_defaults(run=_export_ssp)
+
+    examples = commands.add_parser("examples", help="list the shipped plant records and scenarios")
+    examples.add_argument("--copy", type=Path, metavar="DIR", help="copy them into DIR (plants/, scenarios/)")
+    examples.add_argument("--json", action="store_true", help="print one JSON object")
+    examples.set_defaults(run=_examples)
 
     design = commands.add_parser("design", help="closed-form sweep: plant parameters x laws x T")
     design.add_argument("plant", type=Path, help="plant record (the values not varied)")
@@ -186,13 +204,21 @@ def _build_fmus(args: argparse.Namespace) -> dict[str, Any]:
     return {"fmus": [str(p) for p in build_fmus(args.out)]}
 
 
+def _scenario(path: Path) -> Scenario:
+    """The scenario file ``path``, or the shipped scenario of that name."""
+    from .scenario import load_scenario
+
+    if not path.exists() and (found := shipped.scenario(str(path))) is not None:
+        path = found
+    return load_scenario(path)
+
+
 def _run(args: argparse.Namespace) -> dict[str, Any]:
     from .progress import Progress
-    from .scenario import load_scenario
     from .store import PointStore
     from .sweep import run_scenario
 
-    scenario = load_scenario(args.scenario)
+    scenario = _scenario(args.scenario)
     if args.round_trips is not None:
         scenario = scenario.with_round_trips(args.round_trips)
     if args.workers < 1:
@@ -261,10 +287,9 @@ def _viewer(args: argparse.Namespace, scenario: Scenario) -> RerunStream | None:
 
 
 def _export_ssp(args: argparse.Namespace) -> dict[str, Any]:
-    from .scenario import load_scenario
     from .ssp import export_ssp
 
-    scenario = load_scenario(args.scenario)
+    scenario = _scenario(args.scenario)
     points = scenario.points()
     if not 0 <= args.point < len(points):
         raise InputError("--point", args.point, f"must be in 0..{len(points) - 1}")
@@ -319,6 +344,26 @@ def _reproduce(args: argparse.Namespace) -> dict[str, Any]:
     if not directory.is_dir():
         raise InputError("--plants", str(directory), "is not a folder of plant records")
     return reproduction_records(reproduce(directory))
+
+
+def _examples(args: argparse.Namespace) -> dict[str, Any]:
+    """The shipped plant records and scenarios; with ``--copy``, copied for the user to edit."""
+    listing = {
+        name: sorted(p.name for p in shipped.folder(name).glob("*.toml")) for name in ("plants", "scenarios")
+    }
+    if args.copy is None:
+        return listing
+    targets = [args.copy / name / file for name, files in listing.items() for file in files]
+    existing = [str(t) for t in targets if t.exists()]
+    if existing:
+        raise InputError("--copy", str(args.copy), f"would overwrite {existing[0]}")
+    try:
+        for target in targets:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(shipped.folder(target.parent.name) / target.name, target)
+    except OSError as error:
+        raise InputError("--copy", str(args.copy), f"cannot be written: {error.strerror}") from None
+    return {**listing, "copied_to": str(args.copy)}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -9,6 +9,7 @@ from .laws import get_law
 from .optimize import optimize
 from .paper import TABLE_2, TABLE_4, PublishedOptimum
 from .plant_record import load_plant
+from .shipped import folder
 
 __all__ = ["ReproducedOptimum", "default_plants_dir", "reproduce"]
 
@@ -38,8 +39,8 @@ class ReproducedOptimum:
 
 
 def default_plants_dir() -> Path:
-    """``plants/`` of the source tree this package is installed from (editable installs)."""
-    return Path(__file__).resolve().parents[2] / "plants"
+    """The plant records shipped with the package (``plants/`` of the checkout)."""
+    return folder("plants")
 
 
 def reproduce(plants_dir: Path | None = None) -> list[ReproducedOptimum]:

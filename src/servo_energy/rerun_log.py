@@ -24,6 +24,7 @@ import rerun.blueprint as rrb
 
 from .errors import InputError
 from .scenario import Scenario, SweepPoint
+from .shipped import folder
 from .sweep import PointResult
 
 __all__ = ["SIGNALS", "entity", "load_blueprint", "log_point", "log_summary", "open_recording"]
@@ -131,8 +132,8 @@ def log_summary(recording: rr.RecordingStream, scenario: Scenario, results: Sequ
 
 
 def default_blueprint_file() -> Path:
-    """``viz/blueprint.py`` of the source tree this package is installed from."""
-    return Path(__file__).resolve().parents[2] / "viz" / "blueprint.py"
+    """The shipped ``viz/blueprint.py``."""
+    return folder("viz") / "blueprint.py"
 
 
 def load_blueprint(path: Path | None = None) -> Callable[..., rrb.Blueprint]:

@@ -25,6 +25,7 @@ from pathlib import Path
 from xml.etree import ElementTree
 
 from .. import __version__
+from ..shipped import folder
 from .c_plant import build_plant
 from .interfaces import INTERFACES
 from .model_description import BuildInfo, build_hash_of, complete
@@ -58,8 +59,8 @@ BUILDS: tuple[FmuBuild, ...] = (
 
 
 def default_source() -> Path:
-    """``fmu_src/`` of the source tree this package is installed from."""
-    return PACKAGE.parents[1] / "fmu_src"
+    """The FMU sources shipped with the package (``fmu_src/`` of the checkout)."""
+    return folder("fmu_src")
 
 
 def fmu_paths(out: Path, kind: str) -> dict[str, Path]:
@@ -72,7 +73,8 @@ def build_hash(source: Path) -> str:
     """SHA-256 of the FMU sources under ``source``, the package's Python files and its version."""
     digest = hashlib.sha256(__version__.encode())
     files = [(f"fmu_src/{p.relative_to(source)}", p) for p in source.rglob("*") if p.is_file()]
-    files += [(f"servo_energy/{p.relative_to(PACKAGE)}", p) for p in PACKAGE.rglob("*.py")]
+    package = [p for p in PACKAGE.rglob("*.py") if "shipped" not in p.relative_to(PACKAGE).parts]
+    files += [(f"servo_energy/{p.relative_to(PACKAGE)}", p) for p in package]
     for name, path in sorted(files):
         if "__pycache__" in path.parts:
             continue
