@@ -45,6 +45,17 @@ def free_port_pair() -> int:
     raise RuntimeError("no free pair of ports")
 
 
+def listening_addresses(port: int) -> set[str]:
+    """The IPv4 addresses on which a TCP socket listens on ``port`` (from /proc/net/tcp)."""
+    found = set()
+    for line in Path("/proc/net/tcp").read_text().splitlines()[1:]:
+        local, state = line.split()[1], line.split()[3]
+        address, hex_port = local.split(":")
+        if state == "0A" and int(hex_port, 16) == port:  # 0A: LISTEN
+            found.add(".".join(str(int(address[k : k + 2], 16)) for k in (6, 4, 2, 0)))
+    return found
+
+
 def test_served_sweep_is_drawn_in_headless_chromium(fmus: Path, tmp_path: Path) -> None:
     from playwright.sync_api import sync_playwright
 
@@ -64,12 +75,14 @@ def test_served_sweep_is_drawn_in_headless_chromium(fmus: Path, tmp_path: Path) 
         assert server.stderr is not None
         while time.monotonic() < deadline:  # wait for the sweep to finish streaming
             line = server.stderr.readline()
-            if "Rerun web viewer at" in line:
+            if "Rerun web viewer listening on" in line:
+                assert "listening on 127.0.0.1 at" in line  # loopback unless --host says otherwise
                 url = line.split(" at ", 1)[1].strip()
             if "sweep done" in line:
                 break
             assert server.poll() is None, server.stderr.read()
         assert url.startswith(f"http://127.0.0.1:{port}/")
+        assert listening_addresses(port) == {"127.0.0.1"} == listening_addresses(port + 1)  # loopback only
         shot = tmp_path / "viewer.png"
         with sync_playwright() as playwright:
             browser = playwright.chromium.launch(

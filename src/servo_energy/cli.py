@@ -8,9 +8,11 @@ exits with status 2; nothing is written.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import shutil
+import signal
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -34,6 +36,11 @@ if TYPE_CHECKING:
 __all__ = ["main"]
 
 USAGE_ERROR = 2
+INTERRUPTED = 130  # 128 + SIGINT, as shells report Ctrl-C
+
+
+def _terminated(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
 
 
 def default_fmus() -> Path:
@@ -60,7 +67,11 @@ def _add_move_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="servo-energy", description=__doc__.splitlines()[0])
+    parser = _Parser(
+        prog="servo-energy",
+        description="Minimum-energy point-to-point motion for servo axes: closed-form energy and optimal "
+        "timing of a move, the FMUs (planner, compiled plant, meter), co-simulated scenarios, Rerun traces.",
+    )
     parser.add_argument("--version", action="version", version=f"servo-energy {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -105,6 +116,11 @@ def _parser() -> argparse.ArgumentParser:
         help="stream traces to Rerun: spawn | save PATH.rrd | serve [WEB_PORT]",
     )
     run.add_argument("--viz", type=Path, help="blueprint file (default: viz/blueprint.py)")
+    run.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="with --rerun serve: the address to listen on (default 127.0.0.1, this machine only)",
+    )
     run.add_argument("--plot", type=Path, help="draw energy against the swept variable to this PNG")
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.set_defaults(run=_run)
@@ -266,6 +282,7 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
         for kept in done.values():
             viewer.point(kept)
         viewer.close(result)
+        args.then = viewer.serve  # after the results are printed
     return result.record()
 
 
@@ -282,7 +299,9 @@ def _viewer(args: argparse.Namespace, scenario: Scenario) -> RerunStream | None:
         port = rest[0] if rest else "9090"
         if not port.isdigit() or not 1024 <= int(port) < 65535:
             raise InputError("--rerun serve", port, "the web port must be an integer in 1024..65534")
-        return RerunStream(scenario, mode, None, args.viz, announce=not args.json, web_port=int(port))
+        return RerunStream(
+            scenario, mode, None, args.viz, announce=not args.json, web_port=int(port), host=args.host
+        )
     return RerunStream(scenario, mode, Path(rest[0]) if rest else None, args.viz, announce=not args.json)
 
 
@@ -368,17 +387,34 @@ def _examples(args: argparse.Namespace) -> dict[str, Any]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; return the exit status (0, or 2 for a user's mistake)."""
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    if not (sys.argv[1:] if argv is None else argv):
+        parser.print_help(sys.stderr)
+        return USAGE_ERROR
+    args = parser.parse_args(argv)
     run: Callable[[argparse.Namespace], dict[str, Any]] = args.run
+    # SIGTERM ends the run as Ctrl-C does: finally blocks and exit handlers run (a served viewer stops)
+    signal.signal(signal.SIGTERM, _terminated)
     try:
         record = run(args)
     except (InputError, BuildError) as exc:
         print(f"servo-energy: error: {exc}", file=sys.stderr)
         return USAGE_ERROR
+    except KeyboardInterrupt:
+        print(
+            "servo-energy: interrupted; finished points are kept (--out with --resume goes on)",
+            file=sys.stderr,
+        )
+        return INTERRUPTED
     if args.json:
-        print(json.dumps(record, indent=2, allow_nan=False))
+        print(json.dumps(record, indent=2, allow_nan=False), flush=True)
     else:
         print_records(record)
+        sys.stdout.flush()
+    then: Callable[[], None] | None = getattr(args, "then", None)
+    if then is not None:  # e.g. a served Rerun viewer, until Ctrl-C
+        with contextlib.suppress(KeyboardInterrupt):
+            then()
     return 0
 
 

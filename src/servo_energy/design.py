@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import csv
 import itertools
-import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ._types import FloatArray
+from .atomic import write_atomically
 from .coefficients import round_trip
 from .drive.drivetrain import axis_model
 from .drive.parameters import PARAMETERS, record_values
@@ -168,10 +167,8 @@ def _energies(coefficients, name: str, distance: float, times: FloatArray, t1_ra
 def write_table(result: DesignResult, target: Path) -> Path:
     """Write the per-plant table as CSV (or Parquet for ``.parquet``), atomically."""
     rows = result.rows()
-    target.parent.mkdir(parents=True, exist_ok=True)
-    handle, scratch = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
-    os.close(handle)
-    try:
+
+    def write(scratch: Path) -> None:
         if target.suffix == ".parquet":
             import pyarrow as pa
             import pyarrow.parquet as pq
@@ -182,8 +179,5 @@ def write_table(result: DesignResult, target: Path) -> Path:
                 writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
                 writer.writeheader()
                 writer.writerows(rows)
-        os.replace(scratch, target)
-    except BaseException:
-        Path(scratch).unlink(missing_ok=True)
-        raise
-    return target
+
+    return write_atomically(target, write)

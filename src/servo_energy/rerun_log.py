@@ -10,7 +10,13 @@ The blueprint comes from ``viz/blueprint.py`` (see :func:`load_blueprint`).
 
 from __future__ import annotations
 
+import atexit
+import contextlib
 import importlib.util
+import os
+import signal
+import socket
+import subprocess
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -27,7 +33,15 @@ from .scenario import Scenario, SweepPoint
 from .shipped import folder
 from .sweep import PointResult
 
-__all__ = ["SIGNALS", "entity", "load_blueprint", "log_point", "log_summary", "open_recording"]
+__all__ = [
+    "SIGNALS",
+    "entity",
+    "load_blueprint",
+    "log_point",
+    "log_summary",
+    "open_recording",
+    "serve_viewer",
+]
 
 # (group, name, trace signal, colour): /<point>/<group>/<name>
 SIGNALS: tuple[tuple[str, str, str, tuple[int, int, int]], ...] = (
@@ -60,21 +74,92 @@ WEB_PORT = 9090
 """Default port of the served web viewer; its gRPC data server listens on the next port."""
 
 
-def viewer_url(web_port: int) -> str:
+LOOPBACK = "127.0.0.1"
+"""Where a served viewer listens unless ``--host`` says otherwise."""
+
+
+def _reachable(host: str) -> str:
+    """The address to connect to a server bound on ``host`` (a wildcard: loopback)."""
+    return LOOPBACK if host in ("0.0.0.0", "::", "") else host
+
+
+def viewer_url(web_port: int, host: str = LOOPBACK) -> str:
     """The web viewer's address, connected to the recording served beside it."""
-    return f"http://127.0.0.1:{web_port}/?url=rerun+http://127.0.0.1:{web_port + 1}/proxy"
+    address = _reachable(host)
+    return f"http://{address}:{web_port}/?url=rerun+http://{address}:{web_port + 1}/proxy"
+
+
+def serve_viewer(host: str, web_port: int, timeout: float = 30.0) -> subprocess.Popen[bytes]:
+    """Rerun's web viewer on ``web_port`` and its gRPC proxy on ``web_port + 1``, bound to ``host``.
+
+    Run by rerun's own CLI (``--serve-web --bind``): the SDK's ``serve_grpc`` binds every
+    interface and takes no address.  Returns once the proxy accepts connections.
+    """
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "rerun",
+            "--serve-web",
+            "--bind",
+            host,
+            "--port",
+            str(web_port + 1),
+            "--web-viewer-port",
+            str(web_port),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,  # its own process group: rerun's launcher runs the viewer as a child
+    )
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if process.poll() is not None:
+            break
+        try:
+            socket.create_connection((_reachable(host), web_port + 1), timeout=0.5).close()
+            return process
+        except OSError:
+            time.sleep(0.1)
+    stop_server(process)
+    raise InputError(
+        "--rerun serve",
+        web_port,
+        f"the viewer did not start on {host}: ports {web_port}, {web_port + 1} in use?",
+    )
+
+
+def stop_server(process: subprocess.Popen[bytes]) -> None:
+    """Stop a :func:`serve_viewer` server and the viewer process it launched."""
+    if process.poll() is None:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGTERM)
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGKILL)
 
 
 def open_recording(
-    mode: str, path: Path | None, application: str = "servo_energy", web_port: int = WEB_PORT
-) -> rr.RecordingStream:
-    """A recording that spawns a viewer, saves to ``path`` (.rrd), or is served on loopback.
+    mode: str,
+    path: Path | None,
+    application: str = "servo_energy",
+    web_port: int = WEB_PORT,
+    host: str = LOOPBACK,
+) -> tuple[rr.RecordingStream, subprocess.Popen[bytes] | None]:
+    """A recording that spawns a viewer, saves to ``path`` (.rrd), or is served on ``host``.
 
-    Served: a gRPC data server on ``web_port + 1`` and the web viewer on ``web_port``
-    (open :func:`viewer_url`).
+    Served: the web viewer on ``web_port`` and its data on ``web_port + 1`` (open
+    :func:`viewer_url`); the server process is returned so that the caller stops it.
+    Spawned: fails at once, with a hint, where there is no display.
     """
     recording = rr.RecordingStream(application)
+    server = None
     if mode == "spawn":
+        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            raise InputError(
+                "--rerun spawn", "", "no display here: use --rerun save PATH.rrd or --rerun serve"
+            )
         recording.spawn()
     elif mode == "save":
         if path is None or path.suffix != ".rrd":
@@ -82,11 +167,11 @@ def open_recording(
         path.parent.mkdir(parents=True, exist_ok=True)
         recording.save(path)
     elif mode == "serve":
-        url = recording.serve_grpc(grpc_port=web_port + 1)
-        rr.serve_web_viewer(web_port=web_port, open_browser=False, connect_to=url)
+        server = serve_viewer(host, web_port)
+        recording.connect_grpc(f"rerun+http://{_reachable(host)}:{web_port + 1}/proxy")
     else:
         raise InputError("--rerun", mode, "must be spawn, save PATH.rrd or serve")
-    return recording
+    return recording, server
 
 
 def log_point(recording: rr.RecordingStream, scenario: Scenario, result: PointResult) -> None:
@@ -102,10 +187,12 @@ def log_point(recording: rr.RecordingStream, scenario: Scenario, result: PointRe
     )
     recording.log(f"{root}/info", rr.TextDocument(facts, media_type="text/markdown"), static=True)
     time = rr.TimeColumn("sim_time", duration=result.trace.time)
-    for group, name, signal, colour in SIGNALS:
+    for group, name, trace_name, colour in SIGNALS:
         path = f"{root}/{group}/{name}"
         recording.log(path, rr.SeriesLines(names=name, colors=[colour]), static=True)
-        recording.send_columns(path, indexes=[time], columns=rr.Scalars.columns(scalars=result.trace[signal]))
+        recording.send_columns(
+            path, indexes=[time], columns=rr.Scalars.columns(scalars=result.trace[trace_name])
+        )
 
 
 def log_summary(recording: rr.RecordingStream, scenario: Scenario, results: Sequence[PointResult]) -> None:
@@ -162,12 +249,18 @@ class RerunStream:
         *,
         announce: bool,
         web_port: int = WEB_PORT,
+        host: str = LOOPBACK,
     ) -> None:
         self.scenario, self.mode, self.announce = scenario, mode, announce
         make_blueprint = load_blueprint(blueprint_file)
-        self.recording = open_recording(mode, path, web_port=web_port)
-        if mode == "serve":
-            print(f"servo-energy: Rerun web viewer at {viewer_url(web_port)}", file=sys.stderr, flush=True)
+        self.recording, self.server = open_recording(mode, path, web_port=web_port, host=host)
+        if self.server is not None:
+            atexit.register(stop_server, self.server)
+            print(
+                f"servo-energy: Rerun web viewer listening on {host} at {viewer_url(web_port, host)}",
+                file=sys.stderr,
+                flush=True,
+            )
         points = [entity(p) for p in scenario.points()]
         self.recording.send_blueprint(make_blueprint(points, scenario.vary))
         record = scenario.plant_path.read_text(encoding="utf-8")
@@ -180,18 +273,22 @@ class RerunStream:
         log_point(self.recording, self.scenario, result)
 
     def close(self, result: Any) -> None:
-        """Log the energy curve; flush (a served stream keeps serving until Ctrl-C)."""
+        """Log the energy curve and flush (a served stream goes on serving: :meth:`serve`)."""
         log_summary(self.recording, self.scenario, result.points)
         self.recording.flush()
-        if self.mode == "serve":
-            if self.announce:
-                print(
-                    "servo-energy: sweep done; still serving the Rerun web viewer, Ctrl-C to stop",
-                    file=sys.stderr,
-                    flush=True,
-                )
-            try:
-                while True:
-                    time.sleep(1.0)
-            except KeyboardInterrupt:
-                pass
+        if self.server is not None and self.announce:
+            print(
+                "servo-energy: sweep done; still serving the Rerun web viewer, Ctrl-C to stop",
+                file=sys.stderr,
+                flush=True,
+            )
+
+    def serve(self) -> None:
+        """Keep serving the viewer until Ctrl-C (or SIGTERM); then stop its server."""
+        if self.server is None:
+            return
+        try:
+            while self.server.poll() is None:
+                time.sleep(1.0)
+        finally:
+            stop_server(self.server)

@@ -19,14 +19,13 @@ written for the masters users have, as each of them reads SSP:
 
 from __future__ import annotations
 
-import os
 import re
-import tempfile
 import zipfile
 from pathlib import Path
 from xml.dom import minidom
 from xml.etree import ElementTree
 
+from .atomic import write_atomically
 from .cosim import Component, Connection, Value
 from .scenario import Scenario, SweepPoint
 from .sweep import system
@@ -68,10 +67,8 @@ def export_ssp(scenario: Scenario, point: SweepPoint, fmus: Path, target: Path) 
     master, stop = system(scenario, point, fmus)
     components, connections = master.components, master.connections
     ssd = _system_structure(scenario, components, connections, master.step, stop)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    handle, scratch = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
-    os.close(handle)
-    try:
+
+    def write(scratch: Path) -> None:
         with zipfile.ZipFile(scratch, "w", zipfile.ZIP_DEFLATED) as archive:
             archive.writestr("SystemStructure.ssd", _pretty(ssd))
             for component in components:
@@ -79,14 +76,8 @@ def export_ssp(scenario: Scenario, point: SweepPoint, fmus: Path, target: Path) 
                     archive.writestr(f"resources/{component.name}.ssv", _pretty(_parameter_set(component)))
             for fmu in sorted({c.fmu for c in components}):
                 archive.write(fmu, f"resources/{fmu.name}")
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(scratch, 0o666 & ~umask)
-        os.replace(scratch, target)
-    except BaseException:
-        Path(scratch).unlink(missing_ok=True)
-        raise
-    return target
+
+    return write_atomically(target, write)
 
 
 def _system_structure(

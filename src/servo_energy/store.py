@@ -16,14 +16,13 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
-import os
-import tempfile
 from dataclasses import asdict, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .atomic import write_atomically
 from .cosim import Trace
 from .scenario import Scenario, SweepPoint
 from .sweep import PointResult, SweepResult
@@ -47,17 +46,6 @@ def scenario_digest(scenario: Scenario) -> str:
         "parameters": dict(scenario.parameters),
     }
     return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:16]
-
-
-def _write_atomically(path: Path, write) -> None:  # type: ignore[no-untyped-def]
-    handle, scratch = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    os.close(handle)
-    try:
-        write(Path(scratch))
-        os.replace(scratch, path)
-    except BaseException:
-        Path(scratch).unlink(missing_ok=True)
-        raise
 
 
 class PointStore:
@@ -89,9 +77,9 @@ class PointStore:
             with path.open("wb") as handle:
                 np.savez_compressed(handle, **arrays)  # type: ignore[arg-type]
 
-        _write_atomically(self.folder / "traces" / f"{name}.npz", traces)
+        write_atomically(self.folder / "traces" / f"{name}.npz", traces)
         record = {"digest": self.digest, "label": result.point.label, **result.record()}
-        _write_atomically(
+        write_atomically(
             self.folder / "points" / f"{name}.json",
             lambda path: path.write_text(json.dumps(record, indent=2) + "\n"),
         )
@@ -117,7 +105,7 @@ class PointStore:
     def finish(self, result: SweepResult) -> None:
         """Write ``result.json`` and ``points.csv`` for the complete sweep."""
         record = result.record()
-        _write_atomically(
+        write_atomically(
             self.folder / "result.json", lambda path: path.write_text(json.dumps(record, indent=2) + "\n")
         )
 
@@ -127,7 +115,7 @@ class PointStore:
                 writer.writeheader()
                 writer.writerows(record["points"])
 
-        _write_atomically(self.folder / "points.csv", table)
+        write_atomically(self.folder / "points.csv", table)
 
 
 def _result(point: SweepPoint, record: dict[str, Any], trace: Trace) -> PointResult:

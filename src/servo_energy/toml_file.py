@@ -20,6 +20,8 @@ def read_toml(path: str | Path, error: type[RecordError]) -> dict[str, Any]:
         text = Path(path).read_text(encoding="utf-8")
     except OSError as exc:
         raise error(where, "file", where, f"cannot be read ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise error(where, "file", where, f"is not UTF-8 text (byte {exc.start})") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
