@@ -55,6 +55,21 @@ def test_table_2_grids() -> None:
         ("t1_ratio = 0.3333333333333333", "t1_ratio = 0.7", "motion.t1_ratio"),
         ("step = 0.001", "step = 0", "cosim.step"),
         ('name = "Cartesian axis, trapezoidal, Test T"', 'title = "x"', "title"),
+        # [parameters] by the ServoPlant's own rules, before any FMU is instantiated
+        (
+            "[cosim]",
+            '[parameters]\n"drive.speed_bandwidth" = 0.0\n[cosim]',
+            "parameters.drive.speed_bandwidth",
+        ),
+        ("[cosim]", '[parameters]\n"dc_bus.capacitance" = 0.0\n[cosim]', "parameters.dc_bus.capacitance"),
+        (
+            "[cosim]",
+            '[parameters]\n"drive.inverter_efficiency" = 1.5\n[cosim]',
+            "parameters.drive.inverter_efficiency",
+        ),
+        ("[cosim]", '[parameters]\n"drive.substep" = 1.0\n[cosim]', "drive.current_bandwidth"),
+        ("[cosim]", '[parameters]\n"drive.substep" = 1e-300\n[cosim]', "parameters.drive.substep"),
+        ("[cosim]", '[parameters]\n"dc_bus.chopper_off" = 700.0\n[cosim]', "parameters.dc_bus.chopper_off"),
     ],
 )
 def test_bad_scenarios_name_file_key_and_value(tmp_path: Path, old: str, new: str, field: str) -> None:

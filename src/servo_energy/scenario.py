@@ -31,7 +31,8 @@ from pathlib import Path
 from typing import Any
 
 from .cycle import CycleSettings
-from .drive.parameters import PARAMETERS
+from .drive.drivetrain import Drivetrain, DrivetrainParameters
+from .drive.parameters import PARAMETERS, record_values
 from .errors import InputError, PlantRecordError, ScenarioError
 from .laws import PROFILES, has_ramp_times
 from .plant import Plant
@@ -178,6 +179,8 @@ def load_scenario(path: str | Path) -> Scenario:
         if bad:
             raise ScenarioError(where, "sweep.values", bad[0], f"t1 = t3 must be <= T/2 = {duration / 2} s")
     step = number(cosim.get("step", 1e-3), "cosim.step", where, ScenarioError, unit="s", positive=True)
+    parameters = _parameters(data, where)
+    _check_plant(plant, parameters, step, where)
     return Scenario(
         name=name,
         path=Path(path),
@@ -192,7 +195,7 @@ def load_scenario(path: str | Path) -> Scenario:
         duration=duration,
         t1_ratio=t1_ratio,
         step=step,
-        parameters=_parameters(data, where),
+        parameters=parameters,
         description=str(data.get("description", "")),
         paper=_paper(data, where),
     )
@@ -251,6 +254,31 @@ def _paper(data: Mapping[str, Any], where: str) -> dict[str, float]:
         for key, value in table.items()
         if key != "source"
     }
+
+
+MAX_SUBSTEPS = 1_000_000
+"""Sub-steps of the plant per communication step at most (the ServoPlant FMU's own bound)."""
+
+
+def _check_plant(plant: Plant, parameters: Mapping[str, float], step: float, where: str) -> None:
+    """The plant as the ServoPlant FMU will be configured, checked by the rules it applies.
+
+    The Python drivetrain is the plant's executable specification, so composing it applies
+    exactly the FMU's checks, before any FMU is instantiated.
+    """
+    values = {**record_values(plant), **parameters}
+    try:
+        drivetrain = Drivetrain(DrivetrainParameters(plant.transmission.kind, values))
+    except InputError as error:
+        field = f"parameters.{error.field}" if error.field in parameters else error.field
+        raise ScenarioError(where, field, error.value, error.reason) from None
+    if round(step / drivetrain.substep) > MAX_SUBSTEPS:
+        raise ScenarioError(
+            where,
+            "parameters.drive.substep",
+            drivetrain.substep,
+            f"cosim.step = {step} s would need more than {MAX_SUBSTEPS} sub-steps per step",
+        )
 
 
 def _parameters(data: Mapping[str, Any], where: str) -> dict[str, float]:
