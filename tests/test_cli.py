@@ -104,7 +104,7 @@ def test_human_table() -> None:
     [
         (
             ["energy", AXIS, "--profile", "trapezoidal", "--distance", "0.25", "--T", "-1", "--t1", "0.3"],
-            "T = -1.0",
+            "argument --T: '-1': must be a finite number > 0",
         ),
         (
             ["energy", AXIS, "--profile", "trapezoidal", "--distance", "0.25", "--T", "1", "--t1", "0.6"],
@@ -112,7 +112,7 @@ def test_human_table() -> None:
         ),
         (
             ["energy", AXIS, "--profile", "trapezoidal", "--distance", "0", "--T", "1", "--t1", "0.3"],
-            "distance",
+            "argument --distance: '0'",
         ),
         (["energy", AXIS, "--profile", "zigzag", "--distance", "1", "--T", "1"], "zigzag"),
         (["energy", "plants/none.toml", "--profile", "poly345", "--distance", "1", "--T", "1"], "none.toml"),
@@ -121,9 +121,35 @@ def test_human_table() -> None:
             "no ramp time",
         ),
         (["optimize", AXIS, "--profile", "optimal", "--distance", "1", "--vary", "t1", "--T", "1"], "vary T"),
-        (["optimize", AXIS, "--profile", "trapezoidal", "--distance", "1", "--vary", "T"], "t1_ratio"),
-        (["optimize", AXIS, "--profile", "trapezoidal", "--distance", "1", "--vary", "t1"], "T"),
-        (["energy", AXIS, "--profile", "trapezoidal", "--distance", "x", "--T", "1"], "invalid float"),
+        (
+            ["optimize", AXIS, "--profile", "trapezoidal", "--distance", "1", "--vary", "T"],
+            "--t1-ratio = None",
+        ),
+        (["optimize", AXIS, "--profile", "trapezoidal", "--distance", "1", "--vary", "t1"], "--T = None"),
+        (["energy", AXIS, "--profile", "trapezoidal", "--distance", "x", "--T", "1"], "'x' is not a number"),
+        (
+            ["energy", AXIS, "--profile", "trapezoidal", "--distance", "nan", "--T", "1"],
+            "'nan': must be a finite",
+        ),
+        (
+            ["energy", AXIS, "--profile", "trapezoidal", "--distance", "1e300", "--T", "1.2", "--t1", "0.3"],
+            "--distance = 1e+300",
+        ),
+        (
+            [
+                "energy",
+                AXIS,
+                "--profile",
+                "trapezoidal",
+                "--distance",
+                "0.25",
+                "--T",
+                "1e-300",
+                "--t1",
+                "1e-301",
+            ],
+            "--T = 1e-300",
+        ),
     ],
 )
 def test_mistakes_exit_2_with_one_line(args: list[str], needle: str) -> None:

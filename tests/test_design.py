@@ -114,3 +114,78 @@ def test_design_command_writes_csv_and_parquet(tmp_path: Path) -> None:
         )
         assert done.returncode == 2 and needle in done.stderr
         assert not (tmp_path / "x.csv").exists()
+
+
+def test_the_choice_honours_the_motor_limits_against_brute_force() -> None:
+    """A 2 N m torque limit: the least-energy *feasible* law and T, checked move by move."""
+    from dataclasses import replace
+
+    from servo_energy.energy import motor_peaks
+
+    limited = replace(PLANT, motor=replace(PLANT.motor, max_torque=2.0))
+    varied = {"load.mass": np.array([20.0, 80.0, 400.0])}
+    times = np.linspace(0.3, 1.5, 25)
+    result = design_sweep(limited, 0.25, varied, times, Baseline("trapezoidal", 0.5))
+    rows = result.rows()
+    for row in rows:
+        axis = DrivetrainParameters("belt", record_values(limited) | {"load.mass": row["load.mass"]}).axis()
+        coefficients = round_trip(axis)
+        feasible = []
+        for name in PROFILES:
+            law = get_law(name, coefficients)
+            for t in times:
+                move = law.plan(0.25, t, t / 3, t / 3) if law.has_ramp_times else law.plan(0.25, t)
+                if bool(motor_peaks(axis, move).feasible(axis)):
+                    feasible.append((float(move_energy(coefficients, move)), name, t))
+        assert row["best_feasible"] == bool(feasible)
+        if feasible:
+            energy, name, t = min(feasible)
+            assert (row["best_profile"], row["best_T"]) == (name, t)
+            assert row["best_energy"] == pytest.approx(energy, rel=1e-12)
+        assert row["best_T_on_grid_edge"] == (row["best_T"] in (times[0], times[-1]))
+    assert any(not row["baseline_feasible"] for row in rows)  # the heavy load cannot make it in 0.5 s
+    assert not rows[-1]["best_feasible"] or rows[-1]["best_T"] > rows[0]["best_T"]
+
+
+@pytest.mark.parametrize(
+    ("arguments", "needle"),
+    [
+        (
+            ["--vary", "motor.inertia=0.002:0.03:10000000000000"],
+            "COUNT must be a whole number from 1 to 10000000",
+        ),
+        (["--vary", "motor.resistance=0:1:3"], "--vary motor.resistance = 0.0: must be a finite number > 0"),
+        (
+            ["--vary", "friction.viscous=-5:10:3"],
+            "--vary friction.viscous = -5.0: must be a finite number >= 0",
+        ),
+        (["--T", "0.3:3:x"], "--T = '0.3:3:x'"),
+        (["--vary", "motor.inertia=0.002:0.03:2000", "--vary", "load.mass=1:2:2000"], "at most 10000000"),
+    ],
+)
+def test_design_refuses_bad_grids_in_one_line(tmp_path: Path, arguments: list[str], needle: str) -> None:
+    base = [
+        "design",
+        str(PLANTS / "cartesian_axis.toml"),
+        "--distance",
+        "0.25",
+        "--T",
+        "0.3:3:20",
+        "--baseline",
+        "trapezoidal:1.0",
+        "-o",
+        str(tmp_path / "d.csv"),
+    ]
+    if "--T" in arguments:
+        base[base.index("--T") + 1] = arguments[1]
+        arguments = []
+    done = subprocess.run(
+        [sys.executable, "-m", "servo_energy", *base, *arguments], capture_output=True, text=True
+    )
+    assert done.returncode == 2, done.stderr
+    assert (
+        needle in done.stderr
+        and len(done.stderr.strip().splitlines()) == 1
+        and "Traceback" not in done.stderr
+    )
+    assert not (tmp_path / "d.csv").exists()

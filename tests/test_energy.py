@@ -7,17 +7,20 @@ e(t) i(t) over the forward move and the mirrored return move.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
-from conftest import axes, moves, quadrature_points
+from conftest import PLANTS, axes, moves, quadrature_points
 from servo_energy.coefficients import move_coefficients, round_trip
 from servo_energy.energy import motor_peaks, move_energy, report
 from servo_energy.laws import PROFILES, get_law
 from servo_energy.plant import AxisModel
+from servo_energy.plant_record import load_plant
 
 pytestmark = pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")  # reference quad noise
 
@@ -124,3 +127,62 @@ def test_vectorised_energy_equals_the_scalar_one() -> None:
     for k in (0, 17, 49):
         one = AxisModel(0.01, 1e-3, 20.0, float(viscous[k]), 50.0, 0.0, 0.5, 0.5, 1.0)
         assert energies[k] == pytest.approx(float(move_energy(round_trip(one), move)), rel=1e-14)
+
+
+def dense_peaks(axis: AxisModel, move) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+    """The peaks by brute force: 20001 samples in each phase, its ends from both sides."""
+    edges = [float(b) for b in move.breakpoints()]
+    phases = [np.linspace(a, b, 20001) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+    times = np.concatenate([*phases, np.array(edges) * (1 - 1e-12)])
+    kin = move.at_time(times)
+    dynamic = axis.equivalent_inertia * kin.a + axis.viscous * kin.v
+    torque = max(np.max(np.abs(dynamic + axis.constant_force(d))) for d in (1, -1)) * axis.ratio
+    return float(torque), float(np.max(np.abs(kin.v)) / axis.ratio)
+
+
+@settings(max_examples=150)
+@given(data=st.data())
+def test_peaks_in_closed_form_equal_brute_force_for_every_law(data: st.DataObject) -> None:
+    """Critical times of every law, viscous or not, against dense sampling (never above, within 1e-7)."""
+    axis = data.draw(axes())
+    axis = replace(axis, viscous=data.draw(st.sampled_from([0.0, axis.viscous, 50.0 * axis.viscous + 1.0])))
+    move = data.draw(moves(axis))
+    peaks = motor_peaks(axis, move)
+    torque, speed = dense_peaks(axis, move)
+    assert float(peaks.speed) == pytest.approx(speed, rel=1e-7)
+    assert float(peaks.torque) >= torque * (1.0 - 1e-9)  # sampling can only miss a peak
+    assert float(peaks.torque) == pytest.approx(torque, rel=1e-6)
+
+
+@pytest.mark.parametrize("profile", PROFILES)
+def test_peaks_of_a_sweep_equal_each_move_alone(profile: str) -> None:
+    """Vectorised over 3000 plants (two chunks' worth with a small chunk), the same numbers."""
+    import servo_energy.energy as energy_module
+
+    rng = np.random.default_rng(7)
+    count = 3000
+    axis = replace(load_plant(PLANTS / "cartesian_axis.toml").axis(), viscous=rng.uniform(0.0, 200.0, count))
+    law = get_law(profile, round_trip(axis))
+    durations = rng.uniform(0.5, 3.0, count)
+    move = (
+        law.plan(0.25, durations, durations / 3, durations / 3)
+        if law.has_ramp_times
+        else law.plan(0.25, durations)
+    )
+    chunk = energy_module.PEAK_CHUNK
+    energy_module.PEAK_CHUNK = 1024
+    try:
+        swept = motor_peaks(axis, move)
+    finally:
+        energy_module.PEAK_CHUNK = chunk
+    for k in (0, 1500, 2999):
+        one = replace(axis, viscous=float(axis.viscous[k]))
+        single_law = get_law(profile, round_trip(one))
+        single = (
+            single_law.plan(0.25, float(durations[k]), float(durations[k]) / 3)
+            if single_law.has_ramp_times
+            else single_law.plan(0.25, float(durations[k]))
+        )
+        alone = motor_peaks(one, single)
+        assert float(swept.torque[k]) == pytest.approx(float(alone.torque), rel=1e-12)
+        assert float(swept.speed[k]) == pytest.approx(float(alone.speed), rel=1e-12)

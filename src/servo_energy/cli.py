@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import os
 import shutil
 import signal
@@ -17,6 +18,8 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
+
+import numpy as np
 
 from . import __version__, shipped
 from .coefficients import round_trip
@@ -52,6 +55,28 @@ def default_fmus() -> Path:
 DEFAULT_FMUS = default_fmus()
 
 
+def _positive(text: str) -> float:
+    """An argument that must be a finite number > 0 (argparse names the flag in its error)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number > 0")
+    return value
+
+
+def _count(most: int) -> Callable[[str], int]:
+    """An argument that must be a whole number in 1..``most`` (the bound is in the message)."""
+
+    def parse(text: str) -> int:
+        if not text.isdigit() or not 1 <= int(text) <= most:
+            raise argparse.ArgumentTypeError(f"{text!r}: must be a whole number from 1 to {most}")
+        return int(text)
+
+    return parse
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors and exit status 2."""
 
@@ -62,7 +87,7 @@ class _Parser(argparse.ArgumentParser):
 def _add_move_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("plant", type=Path, help="plant record (TOML), e.g. plants/cartesian_axis.toml")
     parser.add_argument("--profile", required=True, choices=PROFILES, help="motion law")
-    parser.add_argument("--distance", required=True, type=float, help="L, m (belt) or rad (gear)")
+    parser.add_argument("--distance", required=True, type=_positive, help="L, m (belt) or rad (gear)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -77,16 +102,16 @@ def _parser() -> argparse.ArgumentParser:
 
     energy = commands.add_parser("energy", help="closed-form energy of one move and its round trip")
     _add_move_arguments(energy)
-    energy.add_argument("--T", dest="duration", required=True, type=float, help="move time T, s")
-    energy.add_argument("--t1", type=float, help="acceleration time, s (trapezoidal, cycloidal)")
-    energy.add_argument("--t3", type=float, help="deceleration time, s (default: t1)")
+    energy.add_argument("--T", dest="duration", required=True, type=_positive, help="move time T, s")
+    energy.add_argument("--t1", type=_positive, help="acceleration time, s (trapezoidal, cycloidal)")
+    energy.add_argument("--t3", type=_positive, help="deceleration time, s (default: t1)")
     energy.set_defaults(run=_energy)
 
     best = commands.add_parser("optimize", help="minimum round-trip energy timing")
     _add_move_arguments(best)
     best.add_argument("--vary", required=True, choices=("T", "t1", "both"), help="what is free")
-    best.add_argument("--t1-ratio", type=float, help="t1/T = t3/T when T varies (e.g. 0.3333)")
-    best.add_argument("--T", dest="duration", type=float, help="fixed T, s, when t1 varies")
+    best.add_argument("--t1-ratio", type=_positive, help="t1/T = t3/T when T varies (e.g. 0.3333)")
+    best.add_argument("--T", dest="duration", type=_positive, help="fixed T, s, when t1 varies")
     best.add_argument("--asymmetric", action="store_true", help="with --vary both: t1 and t3 free apart")
     best.add_argument("--unconstrained", action="store_true", help="ignore max_speed / max_torque")
     best.set_defaults(run=_optimize)
@@ -105,8 +130,10 @@ def _parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--out", type=Path, help="write result.json, points.csv and traces/ here")
     run.add_argument("--fmus", type=Path, default=DEFAULT_FMUS, help="built FMUs (built here when missing)")
-    run.add_argument("--round-trips", type=int, help="override the scenario's number of round trips")
-    run.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
+    run.add_argument(
+        "--round-trips", type=_count(10_000), help="override the scenario's number of round trips"
+    )
+    run.add_argument("--workers", type=_count(256), default=1, help="local worker processes (default 1)")
     run.add_argument("--scheduler", help="address of a Dask distributed scheduler, e.g. tcp://host:8786")
     run.add_argument("--resume", action="store_true", help="with --out: keep finished points, run the rest")
     run.add_argument(
@@ -140,19 +167,24 @@ def _parser() -> argparse.ArgumentParser:
 
     design = commands.add_parser("design", help="closed-form sweep: plant parameters x laws x T")
     design.add_argument("plant", type=Path, help="plant record (the values not varied)")
-    design.add_argument("--distance", required=True, type=float, help="L, m (belt) or rad (gear)")
+    design.add_argument("--distance", required=True, type=_positive, help="L, m (belt) or rad (gear)")
     design.add_argument(
         "--vary",
         action="append",
         default=[],
         metavar="KEY=START:STOP:COUNT",
-        help="a plant-record key over a range (or KEY=V1,V2,...); repeat for more",
+        help="a plant-record key (e.g. motor.inertia, load.mass, friction.viscous) over COUNT values "
+        "from START to STOP (or KEY=V1,V2,...); repeat for more; at most 10^7 plants x laws x T",
     )
     design.add_argument(
         "--T", dest="durations", required=True, metavar="START:STOP:COUNT", help="move times, s"
     )
-    design.add_argument("--profiles", default=",".join(PROFILES), help="laws to compare (default: all)")
-    design.add_argument("--t1-ratio", type=float, default=1.0 / 3.0, help="t1/T = t3/T of the ramp laws")
+    design.add_argument(
+        "--profiles",
+        default=",".join(PROFILES),
+        help=f"comma-separated laws to compare, from {','.join(PROFILES)} (default: all)",
+    )
+    design.add_argument("--t1-ratio", type=_positive, default=1.0 / 3.0, help="t1/T = t3/T of the ramp laws")
     design.add_argument(
         "--baseline",
         required=True,
@@ -191,6 +223,10 @@ def _optimize(args: argparse.Namespace) -> dict[str, Any]:
         raise InputError("--t1-ratio", args.t1_ratio, "goes with --vary T")
     if mode != "t1" and args.duration is not None:
         raise InputError("--T", args.duration, "goes with --vary t1")
+    if mode == "T" and law.has_ramp_times and args.t1_ratio is None:
+        raise InputError("--t1-ratio", None, f"required with --vary T for {law.name} (t1 = t3 = ratio x T)")
+    if mode == "t1" and args.duration is None:
+        raise InputError("--T", None, "required with --vary t1 (the fixed move time, s)")
     assert mode in MODES
     found = optimize(
         axis,
@@ -327,7 +363,7 @@ def _design(args: argparse.Namespace) -> dict[str, Any]:
         raise InputError("--output", str(args.output), "must end in .csv or .parquet")
     plant = load_plant(args.plant)
     varied = dict(parse_grid(text) for text in args.vary)
-    _, durations = parse_grid(f"T={args.durations}")
+    _, durations = parse_grid(f"T={args.durations}", flag="--T")
     parts = args.baseline.split(":")
     try:
         baseline = Baseline(parts[0], float(parts[1]), float(parts[2]) if len(parts) > 2 else 1.0 / 3.0)
@@ -352,9 +388,14 @@ def _design(args: argparse.Namespace) -> dict[str, Any]:
         "combinations": result.combinations,
         "seconds": seconds,
         "table": str(args.output),
+        "chosen_from": "the laws a drive runs (not the optimal law)" if result.best_standard else "every law",
+        "energies": "J per round trip",
         "mean_saving_percent": float(np.mean(saving)),
         "max_saving_percent": float(np.max(saving)),
         "laws_chosen": {name: chosen.profile.count(name) for name in sorted(set(chosen.profile))},
+        "plants_with_a_feasible_choice": int(np.sum(chosen.feasible)),
+        "plants_whose_best_T_is_on_the_grid_edge": int(np.sum(chosen.on_edge)),
+        "plants_whose_baseline_is_infeasible": int(np.sum(~result.baseline_feasible)),
     }
 
 
@@ -385,6 +426,33 @@ def _examples(args: argparse.Namespace) -> dict[str, Any]:
     return {**listing, "copied_to": str(args.copy)}
 
 
+_OUT_OF_RANGE = "outside the range the closed forms can compute in double precision"
+_FLAGS = {"duration": "--T", "durations": "--T", "output": "-o", "plant": "plant", "scenario": "scenario"}
+_NOT_INPUTS = {"command", "run", "json", "then"}
+
+
+def _given(args: argparse.Namespace) -> str:
+    """The inputs the user gave, as ``--flag = value`` (for a numeric failure's message)."""
+    given = [
+        f"{_FLAGS.get(name, '--' + name.replace('_', '-'))} = {value}"
+        for name, value in vars(args).items()
+        if name not in _NOT_INPUTS and value not in (None, False, [])
+    ]
+    return ", ".join(given)
+
+
+def _check_finite(record: Any, args: argparse.Namespace, field: str = "") -> None:
+    """Refuse a result that holds a number that is not finite: nothing silently wrong is printed."""
+    if isinstance(record, dict):
+        for key, value in record.items():
+            _check_finite(value, args, f"{field}.{key}" if field else key)
+    elif isinstance(record, list | tuple):
+        for k, value in enumerate(record):
+            _check_finite(value, args, f"{field}[{k}]")
+    elif isinstance(record, float) and not math.isfinite(record):
+        raise InputError(field, record, f"not finite: {_given(args)} are {_OUT_OF_RANGE}")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; return the exit status (0, or 2 for a user's mistake)."""
     parser = _parser()
@@ -396,9 +464,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     # SIGTERM ends the run as Ctrl-C does: finally blocks and exit handlers run (a served viewer stops)
     signal.signal(signal.SIGTERM, _terminated)
     try:
-        record = run(args)
+        with np.errstate(all="ignore"):  # a numeric failure is reported below, never as a warning
+            record = run(args)
+        _check_finite(record, args)
     except (InputError, BuildError) as exc:
         print(f"servo-energy: error: {exc}", file=sys.stderr)
+        return USAGE_ERROR
+    except (OverflowError, ZeroDivisionError, FloatingPointError) as exc:
+        print(
+            f"servo-energy: error: {_given(args)}: {_OUT_OF_RANGE} ({type(exc).__name__}: {exc})",
+            file=sys.stderr,
+        )
+        return USAGE_ERROR
+    except OSError as exc:  # an output that cannot be written, an input that cannot be read
+        where = exc.filename if exc.filename is not None else ""
+        print(f"servo-energy: error: {where}: {exc.strerror or exc}", file=sys.stderr)
         return USAGE_ERROR
     except KeyboardInterrupt:
         print(

@@ -3,29 +3,33 @@
 For every combination of the varied plant parameters (plant-record keys, e.g.
 ``motor.inertia``), every law and every T on the grid, the round-trip energy
 ``E = c4 T + c3 L + c2 int v^2 + c1 int a^2`` is evaluated in one broadcast per
-law (ramp laws at ``t1 = t3 = t1_ratio T``); per plant the least-energy
-(law, T) is reported beside a baseline move and the saving against it.
+law (ramp laws at ``t1 = t3 = t1_ratio T``), and, where the plant has a speed or
+torque limit, whether the move keeps within it (exact peaks, ``energy.motor_peaks``).
+Per plant the least-energy feasible (law, T) is reported beside a baseline move and
+the saving against it, with a flag where that T lies on the grid's edge (widen it).
 """
 
 from __future__ import annotations
 
 import csv
 import itertools
+import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ._types import FloatArray
 from .atomic import write_atomically
-from .coefficients import round_trip
+from .coefficients import EnergyCoefficients, round_trip
 from .drive.drivetrain import axis_model
 from .drive.parameters import PARAMETERS, record_values
-from .energy import move_energy
+from .energy import motor_peaks, move_energy
 from .errors import InputError
-from .laws import PROFILES, get_law
-from .plant import Plant
+from .laws import PROFILES, Move, get_law
+from .plant import AxisModel, Plant
 
 __all__ = ["Baseline", "DesignResult", "design_sweep", "parse_grid"]
 
@@ -41,11 +45,13 @@ class Baseline:
 
 @dataclass(frozen=True)
 class Choice:
-    """The least-energy law and T per plant on the grid."""
+    """The least-energy feasible law and T per plant on the grid (the least-energy one where none is)."""
 
     profile: list[str]
     duration: FloatArray  # s
     energy: FloatArray  # J per round trip
+    feasible: NDArray[np.bool_]  # within the motor's limits
+    on_edge: NDArray[np.bool_]  # T is the grid's first or last: the optimum may lie beyond it
 
 
 @dataclass(frozen=True)
@@ -56,6 +62,7 @@ class DesignResult:
     best: Choice  # over every law evaluated
     best_standard: Choice | None  # over the laws a drive runs (all but "optimal"), when both were evaluated
     baseline_energy: FloatArray  # J per round trip
+    baseline_feasible: NDArray[np.bool_]
     combinations: int  # plants x laws x T evaluated
 
     def saving_percent(self, choice: Choice) -> FloatArray:
@@ -63,36 +70,51 @@ class DesignResult:
         saving: FloatArray = 100.0 * (1.0 - choice.energy / self.baseline_energy)
         return saving
 
-    def rows(self) -> list[dict[str, float | str]]:
-        """The table, one dict per plant."""
+    def columns(self) -> dict[str, list[float | str | bool]]:
+        """The table by column (SI; energies J per round trip), each computed once: linear time."""
         choices = [("best", self.best)] + ([("standard", self.best_standard)] if self.best_standard else [])
-        out = []
-        for k in range(len(self.baseline_energy)):
-            row: dict[str, float | str] = {key: float(v[k]) for key, v in self.parameters.items()}
-            row["baseline_energy"] = float(self.baseline_energy[k])
-            for prefix, choice in choices:
-                assert choice is not None
-                row[f"{prefix}_profile"] = choice.profile[k]
-                row[f"{prefix}_T"] = float(choice.duration[k])
-                row[f"{prefix}_energy"] = float(choice.energy[k])
-                row[f"{prefix}_saving_percent"] = float(self.saving_percent(choice)[k])
-            out.append(row)
-        return out
+        table: dict[str, list[float | str | bool]] = {key: v.tolist() for key, v in self.parameters.items()}
+        table["baseline_energy"] = self.baseline_energy.tolist()
+        table["baseline_feasible"] = self.baseline_feasible.tolist()
+        for prefix, choice in choices:
+            assert choice is not None
+            table[f"{prefix}_profile"] = list(choice.profile)
+            table[f"{prefix}_T"] = choice.duration.tolist()
+            table[f"{prefix}_energy"] = choice.energy.tolist()
+            table[f"{prefix}_feasible"] = choice.feasible.tolist()
+            table[f"{prefix}_T_on_grid_edge"] = choice.on_edge.tolist()
+            table[f"{prefix}_saving_percent"] = self.saving_percent(choice).tolist()
+        return table
+
+    def rows(self) -> list[dict[str, float | str | bool]]:
+        """The table, one dict per plant."""
+        table = self.columns()
+        names = list(table)
+        return [dict(zip(names, values, strict=True)) for values in zip(*table.values(), strict=True)]
 
 
-def parse_grid(text: str) -> tuple[str, FloatArray]:
+MAX_COMBINATIONS = 10_000_000
+"""Plants x laws x T evaluated at most (memory: a few arrays of that size per law)."""
+
+
+def parse_grid(text: str, flag: str = "--vary") -> tuple[str, FloatArray]:
     """``KEY=START:STOP:COUNT`` (linear, both ends included) or ``KEY=V1,V2,...`` -> (key, values)."""
     key, _, spec = text.partition("=")
+    form = "START:STOP:COUNT or V1,V2,..." if flag == "--T" else "KEY=START:STOP:COUNT or KEY=V1,V2,..."
+    shown = spec if flag == "--T" else text
+    parts = spec.split(":")
+    if len(parts) == 3 and parts[2].isdigit() and not 1 <= int(parts[2]) <= MAX_COMBINATIONS:
+        raise InputError(flag, shown, f"COUNT must be a whole number from 1 to {MAX_COMBINATIONS}")
     try:
         if ":" in spec:
-            start, stop, count = spec.split(":")
+            start, stop, count = parts
             values = np.linspace(float(start), float(stop), int(count))
         else:
             values = np.array([float(v) for v in spec.split(",")])
     except ValueError:
-        raise InputError("--vary", text, "must be KEY=START:STOP:COUNT or KEY=V1,V2,...") from None
+        raise InputError(flag, shown, f"must be {form}") from None
     if not key or values.size == 0 or not np.all(np.isfinite(values)):
-        raise InputError("--vary", text, "must be KEY=START:STOP:COUNT or KEY=V1,V2,...")
+        raise InputError(flag, shown, f"must be {form}")
     return key, values
 
 
@@ -113,71 +135,124 @@ def design_sweep(
     for name in (*profiles, baseline.profile):
         if name not in PROFILES:
             raise InputError("profile", name, f"unknown; choose from {', '.join(PROFILES)}")
-    if not (distance > 0 and np.all(durations > 0)):
-        raise InputError("distance or T", distance, "must be > 0")
+    if not (math.isfinite(distance) and distance > 0.0):
+        raise InputError("--distance", distance, "must be a finite number > 0")
+    if not np.all(durations > 0.0):
+        raise InputError("--T", float(np.min(durations)), "move times must be > 0 s")
+    count = int(np.prod([len(v) for v in varied.values()])) * len(profiles) * np.size(durations)
+    if count > MAX_COMBINATIONS:
+        raise InputError("--vary/--T/--profiles", count, f"combinations: at most {MAX_COMBINATIONS}")
     grid = [dict(zip(varied, combo, strict=True)) for combo in itertools.product(*varied.values())]
     values: dict[str, FloatArray] = {key: np.asarray([g[key] for g in grid], dtype=float) for key in varied}
     base = {key: value for key, value in record_values(plant).items()}
     columns = {key: np.full(len(grid), float(value)) for key, value in base.items()}
     columns.update(values)
+    _check_plants(plant.transmission.kind, columns, varied)
     axis = axis_model(plant.transmission.kind, columns)
     coefficients = round_trip(axis)
-    per_plant = coefficients.c1.shape[0]  # type: ignore[union-attr]
-    column = {k: np.reshape(v, (per_plant, 1)) for k, v in vars(coefficients).items()}
+    per_plant = len(grid)
+    column = {
+        k: np.reshape(np.broadcast_to(v, (per_plant,)), (per_plant, 1)) for k, v in vars(coefficients).items()
+    }
     shaped = type(coefficients)(**column)
+    shaped_axis = replace(
+        axis,
+        **{
+            f.name: np.reshape(np.broadcast_to(value, (per_plant,)), (per_plant, 1))
+            for f in fields(axis)
+            if (value := getattr(axis, f.name)) is not None
+        },
+    )
     times = np.reshape(np.asarray(durations, dtype=float), (1, -1))
-    energies = {name: _energies(shaped, name, distance, times, t1_ratio) for name in profiles}
+    moves = {name: _moves(shaped, name, distance, times, t1_ratio) for name in profiles}
+    energies = {name: np.asarray(move_energy(shaped, move)) for name, move in moves.items()}
+    feasible = {name: _feasible(shaped_axis, move) for name, move in moves.items()}
     standard = [name for name in profiles if name != "optimal"]
-    baseline_energy = _energies(
+    baseline_move = _moves(
         shaped, baseline.profile, distance, np.full((1, 1), baseline.duration), baseline.t1_ratio
-    )[:, 0]
+    )
     both = bool(standard) and len(standard) < len(profiles)
     return DesignResult(
         parameters=values,
-        best=_choose(energies, list(profiles), times[0]),
-        best_standard=_choose(energies, standard, times[0]) if both else None,
-        baseline_energy=baseline_energy,
+        best=_choose(energies, feasible, list(profiles), times[0]),
+        best_standard=_choose(energies, feasible, standard, times[0]) if both else None,
+        baseline_energy=np.asarray(move_energy(shaped, baseline_move))[:, 0],
+        baseline_feasible=_feasible(shaped_axis, baseline_move)[:, 0],
         combinations=per_plant * len(profiles) * times.size,
     )
 
 
-def _choose(energies: Mapping[str, FloatArray], names: Sequence[str], times: FloatArray) -> Choice:
-    """Per plant, the law and T of least energy among ``names``."""
+def _check_plants(kind: str, columns: Mapping[str, FloatArray], varied: Mapping[str, FloatArray]) -> None:
+    """Every plant of the grid by the plant's own rules (``--vary`` named for the first refused)."""
+    for key, value in columns.items():
+        bound = next(p.bound for p in PARAMETERS if p.name == key)
+        bad = ~np.isfinite(value) | (
+            (value <= 0.0) if bound == "positive" else (value < 0.0) if bound == "non_negative" else False
+        )
+        if np.any(bad):
+            where = "--vary" if key in varied else "plant"
+            rule = {"positive": "> 0", "non_negative": ">= 0"}.get(bound, "finite")
+            raise InputError(f"{where} {key}", float(value[bad][0]), f"must be a finite number {rule}")
+
+
+def _feasible(axis: AxisModel, move: Move) -> NDArray[np.bool_]:
+    """Within the motor's speed and torque limits (all True where the plant has none)."""
+    shape = np.broadcast_shapes(move.shape, np.shape(axis.motor_inertia))
+    if not axis.has_limits:
+        return np.ones(shape, dtype=bool)
+    ok: NDArray[np.bool_] = np.broadcast_to(motor_peaks(axis, move).feasible(axis), shape)
+    return ok
+
+
+def _choose(
+    energies: Mapping[str, FloatArray],
+    feasible: Mapping[str, NDArray[np.bool_]],
+    names: Sequence[str],
+    times: FloatArray,
+) -> Choice:
+    """Per plant, the feasible law and T of least energy among ``names`` (the least-energy one
+    where no combination is feasible, marked so)."""
     stacked = np.stack([energies[name] for name in names])  # law x plant x T
+    ok = np.stack([np.broadcast_to(feasible[name], stacked.shape[1:]) for name in names])
     laws, plants, count = stacked.shape
     flat = stacked.transpose(1, 0, 2).reshape(plants, laws * count)
-    index = np.argmin(flat, axis=1)
+    flat_ok = ok.transpose(1, 0, 2).reshape(plants, laws * count)
+    any_ok: NDArray[np.bool_] = np.asarray(flat_ok.any(axis=1))
+    index = np.where(any_ok, np.argmin(np.where(flat_ok, flat, np.inf), axis=1), np.argmin(flat, axis=1))
+    position = index % count
     return Choice(
         profile=[names[i] for i in index // count],
-        duration=times[index % count],
+        duration=times[position],
         energy=flat[np.arange(plants), index],
+        feasible=any_ok,
+        on_edge=(position == 0) | (position == count - 1),
     )
 
 
-def _energies(coefficients, name: str, distance: float, times: FloatArray, t1_ratio: float) -> FloatArray:  # type: ignore[no-untyped-def]
+def _moves(
+    coefficients: EnergyCoefficients, name: str, distance: float, times: FloatArray, t1_ratio: float
+) -> Move:
+    """The law's moves over the grid of ``times`` (ramp laws at t1 = t3 = t1_ratio T)."""
     law = get_law(name, coefficients)
     if law.has_ramp_times:
-        move = law.plan(distance, times, t1_ratio * times, t1_ratio * times)
-    else:
-        move = law.plan(distance, times)
-    energy: FloatArray = np.asarray(move_energy(coefficients, move))
-    return energy
+        return law.plan(distance, times, t1_ratio * times, t1_ratio * times)
+    return law.plan(distance, times)
 
 
 def write_table(result: DesignResult, target: Path) -> Path:
-    """Write the per-plant table as CSV (or Parquet for ``.parquet``), atomically."""
-    rows = result.rows()
+    """Write the per-plant table as CSV (or Parquet for ``.parquet``), atomically, in linear time."""
+    table = result.columns()
 
     def write(scratch: Path) -> None:
         if target.suffix == ".parquet":
             import pyarrow as pa
             import pyarrow.parquet as pq
 
-            pq.write_table(pa.Table.from_pylist(rows), scratch)
+            pq.write_table(pa.table(table), scratch)
         else:
             with open(scratch, "w", newline="") as stream:
-                writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
-                writer.writeheader()
-                writer.writerows(rows)
+                writer = csv.writer(stream)
+                writer.writerow(table)
+                writer.writerows(zip(*table.values(), strict=True))
 
     return write_atomically(target, write)

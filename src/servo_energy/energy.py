@@ -18,11 +18,8 @@ from .plant import AxisModel
 
 __all__ = ["MoveReport", "Peaks", "move_energy", "motor_peaks", "report"]
 
-PEAK_SAMPLES = 2049
-"""Samples per move for the peak search (phase boundaries are added exactly)."""
-
-PEAK_CHUNK = 2048
-"""Moves whose peaks are searched at once: bounds memory to ~PEAK_CHUNK * PEAK_SAMPLES floats."""
+PEAK_CHUNK = 65536
+"""Moves whose peaks are evaluated at once: bounds memory to ~PEAK_CHUNK x 20 floats per array."""
 
 
 def move_energy(coefficients: EnergyCoefficients, move: Move) -> Real:
@@ -53,33 +50,34 @@ class Peaks:
         return ok
 
 
-def sample_times(move: Move, samples: int = PEAK_SAMPLES) -> FloatArray:
-    """Uniform samples of ``[0, T]`` plus the law's phase boundaries (leading axis: time)."""
-    shape = move.shape
-    fractions = np.linspace(0.0, 1.0, samples).reshape((-1,) + (1,) * len(shape))
-    uniform = fractions * np.broadcast_to(move.duration, shape)
+def peak_times(axis: AxisModel, move: Move, shape: tuple[int, ...]) -> FloatArray:
+    """Where the peaks can be (leading axis): the phase boundaries from both sides, ``T / 2``,
+    and the law's critical times of ``J_eq a + f_v v`` (``MotionLaw.critical_times``)."""
     edges = np.stack([np.broadcast_to(b, shape) for b in move.breakpoints()])
     # take each boundary from both sides so a jump in acceleration is seen whole
     nudge = 1e-12 * np.asarray(move.duration)
-    return np.concatenate([uniform, edges - nudge, edges + nudge, edges])
+    critical = move.law.critical_times(move, axis.equivalent_inertia, axis.viscous)
+    inside = np.stack([np.broadcast_to(t, shape) for t in [np.asarray(move.duration) / 2.0, *critical]])
+    return np.concatenate([edges - nudge, edges + nudge, edges, inside])
 
 
-def motor_peaks(axis: AxisModel, move: Move, samples: int = PEAK_SAMPLES) -> Peaks:
+def motor_peaks(axis: AxisModel, move: Move) -> Peaks:
     """Peaks of ``tau_m = Kr (J_eq a + f_v v + F_c)`` and ``omega_m = v / Kr`` over a round trip.
 
-    The return move is the forward move mirrored, so its torque is the same
-    expression with the return move's constant force.  A sweep is searched
-    ``PEAK_CHUNK`` moves at a time.
+    Exact, without sampling: a smooth function's extremes lie at its phases' ends or
+    where its derivative vanishes, and each law gives those times in closed form.  The
+    return move is the forward move mirrored, so its torque is the same expression with
+    the return move's constant force.  A sweep is evaluated ``PEAK_CHUNK`` moves at a time.
     """
     shape = np.broadcast_shapes(move.shape, *(np.shape(getattr(axis, f.name)) for f in fields(axis)))
     size = int(np.prod(shape))
     if size <= PEAK_CHUNK:
-        return _peaks(axis, move, samples)
+        return _peaks(axis, move, shape)
     torque, speed = np.empty(size), np.empty(size)
     for start in range(0, size, PEAK_CHUNK):
         part = slice(start, start + PEAK_CHUNK)
         chunk = replace(_flat_part(move, shape, part), law=move.law.part(shape, part))
-        found = _peaks(_flat_part(axis, shape, part), chunk, samples)
+        found = _peaks(_flat_part(axis, shape, part), chunk, (len(range(size)[part]),))
         torque[part], speed[part] = found.torque, found.speed
     return Peaks(torque.reshape(shape), speed.reshape(shape))
 
@@ -95,8 +93,8 @@ def _flat_part(record, shape: tuple[int, ...], part: slice):  # type: ignore[no-
     return replace(record, **changes)
 
 
-def _peaks(axis: AxisModel, move: Move, samples: int) -> Peaks:
-    kin = move.at_time(sample_times(move, samples))
+def _peaks(axis: AxisModel, move: Move, shape: tuple[int, ...]) -> Peaks:
+    kin = move.at_time(peak_times(axis, move, shape))
     dynamic = axis.equivalent_inertia * kin.a + axis.viscous * kin.v
     torque = np.maximum(np.abs(dynamic + axis.constant_force(1)), np.abs(dynamic + axis.constant_force(-1)))
     return Peaks(

@@ -354,6 +354,10 @@ def _constrained(
     assert isinstance(law, ThreePhaseLaw)
     if mode == "asymmetric":
         return _asymmetric(coefficients, axis, law, distance, limits=True)
+    # the plants whose unconstrained optimum is feasible keep it: one vectorised check
+    rho_best = np.asarray(best.t1) / np.asarray(best.duration)
+    if not np.any(_margin(axis, law, distance, best.duration, rho_best, rho_best) > 0.0):
+        return best
     return _per_element(
         coefficients,
         axis,

@@ -14,6 +14,7 @@ from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+from .errors import InputError
 from .scenario import Scenario, SweepPoint
 from .sweep import PointResult, run_point
 
@@ -33,7 +34,7 @@ def run_points(
         # longest first: the last points to start are the short ones, so the workers finish together
         ordered = sorted(points, key=lambda p: p.duration, reverse=True)
         if scheduler is not None:
-            yield from _dask(scenario, ordered, fmus, scheduler)
+            yield from _dask(scenario, ordered, fmus.absolute(), scheduler)  # workers have other cwds
         else:
             yield from _processes(scenario, ordered, fmus, workers)
     else:
@@ -55,16 +56,26 @@ def _processes(
                 future.cancel()
 
 
+CONNECT_TIMEOUT = 10.0
+"""Seconds to wait for a Dask scheduler before saying it cannot be reached."""
+
+
 def _dask(
     scenario: Scenario, points: Sequence[SweepPoint], fmus: Path, address: str
 ) -> Iterator[PointResult]:
     from distributed import Client
     from distributed import as_completed as dask_completed
 
-    with Client(address) as client:  # type: ignore[no-untyped-call]
+    try:
+        client = Client(address, timeout=CONNECT_TIMEOUT)  # type: ignore[no-untyped-call]
+    except (OSError, TimeoutError) as error:
+        raise InputError(
+            "--scheduler", address, f"no Dask scheduler answered within {CONNECT_TIMEOUT} s ({error})"
+        ) from None
+    with client:
         futures = [client.submit(run_point, scenario, point, fmus, pure=False) for point in points]
         try:
             for future in dask_completed(futures):  # type: ignore[no-untyped-call]
                 yield future.result()
         finally:
-            client.cancel(futures)
+            client.cancel(futures)  # type: ignore[no-untyped-call]

@@ -47,6 +47,8 @@ _MOTION = {"profile", "distance", "T", "t1_ratio", "round_trips", "dwell"}
 _SWEEP = {"vary", "values", "start", "stop", "step"}
 _COSIM = {"step"}
 _MAX_POINTS = 10_000
+MAX_STEPS = 10_000_000
+"""Communication steps per sweep point at most: its traces (20 signals) stay within 1.6 GB."""
 
 
 @dataclass(frozen=True)
@@ -113,11 +115,23 @@ class Scenario:
             round_trips=self.round_trips,
         )
 
+    def steps_per_point(self) -> int:
+        """Communication steps of the longest sweep point (all its round trips)."""
+        longest = max(p.duration for p in self.points())
+        return int(round(self.round_trips * 2.0 * (longest + self.dwell) / self.step))
+
     def with_round_trips(self, round_trips: int) -> Scenario:
-        """The same scenario with another number of round trips."""
+        """The same scenario with another number of round trips (the size bound still holds)."""
         if round_trips < 1:
             raise InputError("--round-trips", round_trips, "must be >= 1")
-        return replace(self, round_trips=round_trips)
+        changed = replace(self, round_trips=round_trips)
+        if changed.steps_per_point() > MAX_STEPS:
+            raise InputError(
+                "--round-trips",
+                round_trips,
+                f"gives {changed.steps_per_point()} steps per point, at most {MAX_STEPS}",
+            )
+        return changed
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -181,7 +195,11 @@ def load_scenario(path: str | Path) -> Scenario:
     step = number(cosim.get("step", 1e-3), "cosim.step", where, ScenarioError, unit="s", positive=True)
     parameters = _parameters(data, where)
     _check_plant(plant, parameters, step, where)
-    return Scenario(
+    shortest = min(values) if vary == "T" else duration
+    assert shortest is not None
+    if step > shortest / 10.0:
+        raise ScenarioError(where, "cosim.step", step, f"must be <= T / 10 = {shortest / 10.0:g} s")
+    scenario = Scenario(
         name=name,
         path=Path(path),
         plant_path=plant_path,
@@ -199,6 +217,15 @@ def load_scenario(path: str | Path) -> Scenario:
         description=str(data.get("description", "")),
         paper=_paper(data, where),
     )
+    if scenario.steps_per_point() > MAX_STEPS:
+        raise ScenarioError(
+            where,
+            "motion.round_trips",
+            round_trips,
+            f"with dwell {dwell} s and cosim.step {step} s gives {scenario.steps_per_point()} "
+            f"steps per point, at most {MAX_STEPS}",
+        )
+    return scenario
 
 
 def _plant_path(data: Mapping[str, Any], path: Path, where: str) -> Path:
@@ -233,6 +260,8 @@ def _values(sweep: Mapping[str, Any], where: str) -> tuple[float, ...]:
         raw = sweep["values"]
         if not isinstance(raw, list) or not raw:
             raise ScenarioError(where, "sweep.values", raw, "must be a non-empty list of times (s)")
+        if len(raw) > _MAX_POINTS:
+            raise ScenarioError(where, "sweep.values", f"{len(raw)} values", f"at most {_MAX_POINTS} points")
         return tuple(number(v, "sweep.values", where, ScenarioError, unit="s", positive=True) for v in raw)
     start, stop, step = (
         number(sweep.get(k), f"sweep.{k}", where, ScenarioError, unit="s", positive=True)

@@ -16,6 +16,9 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
+import math
+import sys
+import zipfile
 from dataclasses import asdict, fields
 from pathlib import Path
 from typing import Any
@@ -93,13 +96,21 @@ class PointStore:
             trace_path = self.folder / "traces" / f"{name}.npz"
             if not (record_path.is_file() and trace_path.is_file()):
                 continue
-            record = json.loads(record_path.read_text())
-            if record.get("digest") != self.digest:
+            try:
+                record = json.loads(record_path.read_text())
+                if record.get("digest") != self.digest:
+                    continue
+                with np.load(trace_path) as data:
+                    signals = {k: data[k] for k in data.files if k != "time"}
+                    trace = Trace(time=data["time"], signals=signals)
+                result = _result(point, record, trace)
+            except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile) as error:
+                print(
+                    f"servo-energy: {record_path.name}: damaged ({type(error).__name__}); recomputing it",
+                    file=sys.stderr,
+                )
                 continue
-            with np.load(trace_path) as data:
-                signals = {k: data[k] for k in data.files if k != "time"}
-                trace = Trace(time=data["time"], signals=signals)
-            found[point.index] = _result(point, record, trace)
+            found[point.index] = result
         return found
 
     def finish(self, result: SweepResult) -> None:
@@ -120,5 +131,7 @@ class PointStore:
 
 def _result(point: SweepPoint, record: dict[str, Any], trace: Trace) -> PointResult:
     """The :class:`PointResult` a point's record was written from (its numbers by field name)."""
-    numbers = {f.name: record[f.name] for f in fields(PointResult) if f.name not in ("point", "trace")}
+    numbers = {f.name: float(record[f.name]) for f in fields(PointResult) if f.name not in ("point", "trace")}
+    if not all(math.isfinite(x) for x in numbers.values()):
+        raise ValueError("a stored energy is not finite")
     return PointResult(point=point, trace=trace, **numbers)

@@ -150,6 +150,16 @@ class MotionLaw(ABC):
         """Phase boundaries of ``move`` (s); by default only its ends."""
         return [0.0 * np.asarray(move.duration), move.duration]
 
+    @abstractmethod
+    def critical_times(self, move: Move, inertia: Real, viscous: Real) -> list[Real]:
+        """Times (s) inside the phases where ``g = J a + b v`` is stationary: ``J j + b a = 0``.
+
+        With the phase boundaries they hold every extremum of the load torque
+        ``J a + b v + F`` (``J`` = ``inertia``, ``b`` = ``viscous``), so peaks are exact
+        without sampling.  Where a phase has no such point the entry is a harmless time
+        inside the move.
+        """
+
 
 def normalised_time(move: Move, t: FloatArray) -> FloatArray:
     """``s = clip(t / T, 0, 1)``: the law's normalised time."""

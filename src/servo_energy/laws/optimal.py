@@ -163,6 +163,24 @@ class OptimalLaw(MotionLaw):
         )
         return at_rest_outside(move, t, kin)
 
+    def critical_times(self, move: Move, inertia: Real, viscous: Real) -> list[Real]:
+        """One, in closed form.  With ``sigma = 2 t / T - 1``, ``a ~ -sinh(x sigma)`` and
+        ``j ~ -(2 x / T) cosh(x sigma)``: ``J j + b a = 0`` at ``tanh(x sigma) = z = -2 J x / (b T)``,
+        ``sigma = atanh(z) / x = -(2 J / (b T)) atanh(z) / z`` (the cubic's ``-2 J / (b T)`` at
+        x = 0); it exists where ``|z| < 1`` and ``|sigma| < 1`` (else: ``T / 2``).
+        """
+        duration = np.asarray(move.duration, dtype=float)
+        x = self.half_argument(move)
+        with np.errstate(divide="ignore", invalid="ignore"):  # b = 0: no such point
+            ratio = 2.0 * np.asarray(inertia) / (np.asarray(viscous) * duration)  # 2 J / (b T)
+            z = -ratio * x
+        valid = np.isfinite(z) & (np.abs(z) < 1.0)
+        zs = np.where(valid, z, 0.0)
+        stretch = np.where(np.abs(zs) > 1e-8, np.arctanh(zs) / np.where(zs == 0.0, 1.0, zs), 1.0)
+        sigma = np.where(valid, -np.where(valid, ratio, 0.0) * stretch, 0.0)
+        sigma = np.where(np.abs(sigma) < 1.0, sigma, 0.0)
+        return [duration * (sigma + 1.0) / 2.0]
+
     def integrals(self, move: Move) -> tuple[Real, Real]:
         iv, ia = shape_integrals(self.half_argument(move))
         scale = move.distance**2 / move.duration

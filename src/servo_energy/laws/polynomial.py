@@ -10,10 +10,11 @@ integrals, ``int v^2 dt = kv L^2 / T`` and ``int a^2 dt = ka L^2 / T^3`` with
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.polynomial import Polynomial
+from numpy.typing import NDArray
 
 from .._types import FloatArray, Real
 from .base import Kinematics, MotionLaw, Move, at_rest_outside, normalised_time
@@ -25,6 +26,15 @@ def _integral_of_square(p: Polynomial) -> float:
     """``int_0^1 p(s)^2 ds``, exact up to rounding."""
     primitive = (p * p).integ()
     return float(primitive(1.0) - primitive(0.0))
+
+
+def _unit_real(roots: NDArray[Any]) -> FloatArray:
+    """Real roots inside (0, 1); the others replaced by 1/2 (a harmless, symmetric time)."""
+    real = np.abs(np.imag(roots)) <= 1e-9 * np.maximum(1.0, np.abs(roots))
+    values = np.real(roots)
+    inside = real & (values > 0.0) & (values < 1.0)
+    out: FloatArray = np.where(inside, values, 0.5)
+    return out
 
 
 class PolynomialLaw(MotionLaw):
@@ -61,6 +71,36 @@ class PolynomialLaw(MotionLaw):
     def shape_integrals(self, rho1: Real = 0.0, rho3: Real = 0.0) -> tuple[Real, Real]:
         """``(kv, ka)``: the normalised integrals, independent of any ramp time."""
         return self.kv, self.ka
+
+    def critical_times(self, move: Move, inertia: Real, viscous: Real) -> list[Real]:
+        """T times the real roots in (0, 1) of ``h(s) = p3(s) + (b T / J) p2(s)``.
+
+        ``p2`` and ``p3`` are the shape's second and third derivatives, so ``h = 0`` is
+        ``J j + b a = 0``.  ``h`` has the degree of ``p2``; its roots are the eigenvalues of
+        its companion matrix, one small matrix per move (``numpy.linalg.eigvals`` over the
+        stack).  With ``b = 0`` it is ``p3``, whose roots are the law's own.
+        """
+        duration = np.asarray(move.duration, dtype=float)
+        scale = np.asarray(viscous, dtype=float) * duration / np.asarray(inertia, dtype=float)  # b T / J
+        shape = np.broadcast(duration, scale).shape
+        flat = np.broadcast_to(scale, shape).reshape(-1)
+        jerk, accel = self.acceleration_shape.deriv().coef, self.acceleration_shape.coef
+        degree = len(accel) - 1
+        coefficients = np.zeros((flat.size, degree + 1))
+        coefficients[:, : len(jerk)] = jerk
+        coefficients += flat[:, None] * accel  # h, lowest order first
+        roots = np.full((flat.size, degree), 0.5)
+        viscous_rows = flat > 0.0
+        if np.any(viscous_rows):
+            rows = coefficients[viscous_rows]
+            companion = np.zeros((rows.shape[0], degree, degree))
+            companion[:, 1:, :-1] = np.eye(degree - 1)
+            companion[:, :, -1] = -rows[:, :-1] / rows[:, -1:]
+            roots[viscous_rows] = _unit_real(np.linalg.eigvals(companion))
+        own = _unit_real(np.polynomial.polynomial.polyroots(jerk)[None, :])[0]
+        roots[~viscous_rows, : own.size] = own
+        times = roots.reshape(shape + (degree,)) * duration[..., None]
+        return [times[..., k] for k in range(degree)]
 
 
 class Poly345(PolynomialLaw):

@@ -84,6 +84,10 @@ class ThreePhaseLaw(MotionLaw):
         assert move.t1 is not None and move.t3 is not None
         return [0.0 * np.asarray(move.duration), move.t1, move.duration - move.t3, move.duration]
 
+    def critical_times(self, move: Move, inertia: Real, viscous: Real) -> list[Real]:
+        """None inside a trapezoid's phases: ``a`` is constant and ``v`` linear there."""
+        return []
+
     def shape_integrals(self, rho1: Real, rho3: Real) -> tuple[Real, Real]:
         """Normalised integrals ``(Iv, Ia)``: ``int v^2 = L^2/T Iv``, ``int a^2 = L^2/T^3 Ia``.
 
@@ -136,3 +140,17 @@ class Cycloidal(ThreePhaseLaw):
             0.5 * (1.0 - np.cos(phase)),
             0.5 * math.pi * np.sin(phase),
         )
+
+    def critical_times(self, move: Move, inertia: Real, viscous: Real) -> list[Real]:
+        """One per ramp, in closed form.
+
+        Accelerating, ``a = v0 (pi / 2 t1) sin(pi u)`` and ``j = v0 (pi^2 / 2 t1^2) cos(pi u)``:
+        ``J j + b a = 0`` at ``tan(pi u) = -J pi / (b t1)``, i.e. ``pi u = pi - atan2(J pi, b t1)``.
+        Decelerating (``u = 1 - (t - T + t3) / t3``): ``tan(pi u) = J pi / (b t3)``.
+        """
+        assert move.t1 is not None and move.t3 is not None
+        t1, t3, duration = np.asarray(move.t1), np.asarray(move.t3), np.asarray(move.duration)
+        j_pi = math.pi * np.asarray(inertia)
+        up = t1 * (1.0 - np.arctan2(j_pi, viscous * t1) / math.pi)
+        down = duration - t3 * np.arctan2(j_pi, viscous * t3) / math.pi
+        return [up, down]
