@@ -28,6 +28,16 @@ def one_plant(values: dict[str, float]):  # type: ignore[no-untyped-def]
     return DrivetrainParameters("belt", record_values(PLANT) | values).axis()
 
 
+def grid_moves(axis, times):  # type: ignore[no-untyped-def]
+    """Every law x T of the grid, one move at a time: (energy J, law, T, move)."""
+    coefficients = round_trip(axis)
+    for name in PROFILES:
+        law = get_law(name, coefficients)
+        for t in times:
+            move = law.plan(0.25, t, t / 3, t / 3) if law.has_ramp_times else law.plan(0.25, t)
+            yield float(move_energy(coefficients, move)), name, t, move
+
+
 def test_every_plant_gets_the_least_energy_choice_of_the_grid() -> None:
     varied = {"motor.inertia": np.array([2e-3, 1.17e-2, 3e-2]), "friction.viscous": np.array([0.0, 20.0])}
     times = np.linspace(0.5, 3.0, 51)
@@ -38,13 +48,7 @@ def test_every_plant_gets_the_least_energy_choice_of_the_grid() -> None:
     for row in rows:
         axis = one_plant({"motor.inertia": row["motor.inertia"], "friction.viscous": row["friction.viscous"]})
         coefficients = round_trip(axis)
-        brute = []
-        for name in PROFILES:
-            law = get_law(name, coefficients)
-            for t in times:
-                move = law.plan(0.25, t, t / 3, t / 3) if law.has_ramp_times else law.plan(0.25, t)
-                brute.append((float(move_energy(coefficients, move)), name, t))
-        energy, name, t = min(brute)
+        energy, name, t, _ = min(grid_moves(axis, times), key=lambda c: c[:3])
         assert (row["best_profile"], row["best_T"]) == (name, t)
         assert row["best_energy"] == pytest.approx(energy, rel=1e-12)
         assert row["best_profile"] == "optimal"  # the physical lower bound wins every plant
@@ -129,17 +133,10 @@ def test_the_choice_honours_the_motor_limits_against_brute_force() -> None:
     rows = result.rows()
     for row in rows:
         axis = DrivetrainParameters("belt", record_values(limited) | {"load.mass": row["load.mass"]}).axis()
-        coefficients = round_trip(axis)
-        feasible = []
-        for name in PROFILES:
-            law = get_law(name, coefficients)
-            for t in times:
-                move = law.plan(0.25, t, t / 3, t / 3) if law.has_ramp_times else law.plan(0.25, t)
-                if bool(motor_peaks(axis, move).feasible(axis)):
-                    feasible.append((float(move_energy(coefficients, move)), name, t))
+        feasible = [c for c in grid_moves(axis, times) if bool(motor_peaks(axis, c[3]).feasible(axis))]
         assert row["best_feasible"] == bool(feasible)
         if feasible:
-            energy, name, t = min(feasible)
+            energy, name, t, _ = min(feasible, key=lambda c: c[:3])
             assert (row["best_profile"], row["best_T"]) == (name, t)
             assert row["best_energy"] == pytest.approx(energy, rel=1e-12)
         assert row["best_T_on_grid_edge"] == (row["best_T"] in (times[0], times[-1]))
