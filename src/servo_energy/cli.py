@@ -24,7 +24,7 @@ import numpy as np
 from . import __version__, shipped
 from .coefficients import round_trip
 from .energy import report
-from .errors import BuildError, InputError
+from .errors import BuildError, FmuError, InputError
 from .laws import PROFILES, get_law
 from .optimize import MODES, optimize
 from .output import optimum_record, print_records, report_record, reproduction_records
@@ -40,10 +40,6 @@ __all__ = ["main"]
 
 USAGE_ERROR = 2
 INTERRUPTED = 130  # 128 + SIGINT, as shells report Ctrl-C
-
-
-def _terminated(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
 
 
 def default_fmus() -> Path:
@@ -289,6 +285,8 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
         store = PointStore(args.out, scenario)
         store.open(resume=args.resume)
         done = store.completed() if args.resume else {}
+        if args.resume and not args.json:
+            print(f"servo-energy: kept {len(done)} finished points from {args.out}", file=sys.stderr)
     bar = Progress(len(scenario.values), enabled=sys.stderr.isatty() and not args.json)
     for _ in done:
         bar.advance("(kept)")
@@ -314,6 +312,8 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
         from .figures import plot_sweep
 
         plot_sweep(result, args.plot)
+        if not args.json:
+            print(f"servo-energy: wrote the plot {args.plot}", file=sys.stderr)
     if viewer is not None:
         for kept in done.values():
             viewer.point(kept)
@@ -461,13 +461,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         return USAGE_ERROR
     args = parser.parse_args(argv)
     run: Callable[[argparse.Namespace], dict[str, Any]] = args.run
-    # SIGTERM ends the run as Ctrl-C does: finally blocks and exit handlers run (a served viewer stops)
-    signal.signal(signal.SIGTERM, _terminated)
+    # SIGINT and SIGTERM end the run between FMU steps: finally blocks and exit handlers run
+    from .cosim import interrupt
+
+    signal.signal(signal.SIGINT, interrupt)
+    signal.signal(signal.SIGTERM, interrupt)
     try:
         with np.errstate(all="ignore"):  # a numeric failure is reported below, never as a warning
             record = run(args)
         _check_finite(record, args)
-    except (InputError, BuildError) as exc:
+    except (InputError, BuildError, FmuError) as exc:
         print(f"servo-energy: error: {exc}", file=sys.stderr)
         return USAGE_ERROR
     except (OverflowError, ZeroDivisionError, FloatingPointError) as exc:

@@ -17,20 +17,32 @@ import contextlib
 import math
 import shutil
 import tempfile
-from collections.abc import Callable, Mapping, Sequence
-from ctypes import Array
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from ctypes import Array, byref
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
-from fmpy import extract, read_model_description
+from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave, fmi2Fatal, fmi2Real, fmi2ValueReference, fmi2Warning
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2Fatal,
+    fmi2Real,
+    fmi2ValueReference,
+    fmi2Warning,
+)
+from fmpy.logging import addLoggerProxy
 
 from ._types import FloatArray
+from .errors import FmuError
 
-__all__ = ["Component", "Connection", "Master", "Trace"]
+__all__ = ["Component", "Connection", "Master", "Trace", "interrupt"]
 
 Value = float | int | bool
 
@@ -89,6 +101,44 @@ def _extracted(fmu: Path) -> Path:
     return _EXTRACTED[key]
 
 
+_STATUS = {2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal"}
+
+
+class _Interrupts:
+    """Ctrl-C (or SIGTERM) during FMU calls waits for the step to end (see :func:`interrupt`)."""
+
+    deferred = False  # inside the co-simulation loop
+    pending = False  # a signal came while deferred
+
+
+def interrupt(signum: int, frame: object) -> None:
+    """A SIGINT/SIGTERM handler: KeyboardInterrupt now, or after the current step in a co-simulation.
+
+    Raised inside a pythonfmu FMU's Python code, KeyboardInterrupt would become fmi2Fatal;
+    so while the master steps FMUs the signal is only noted, and the master raises it
+    between steps, outside every FMU call.
+    """
+    if _Interrupts.deferred:
+        _Interrupts.pending = True
+    else:
+        raise KeyboardInterrupt
+
+
+def _collecting_callbacks(errors: list[str]) -> fmi2CallbackFunctions:
+    """FMI callbacks whose logger appends each error-or-worse message to ``errors``."""
+
+    def log(environment: object, instance: bytes, status: int, category: bytes, message: bytes) -> None:
+        if status > fmi2Warning:
+            errors.append(message.decode(errors="replace"))
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(log)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    addLoggerProxy(byref(callbacks))  # formats the FMU's variadic message
+    return callbacks
+
+
 class _Instance:
     """An instantiated FMU with its value references."""
 
@@ -105,6 +155,26 @@ class _Instance:
         )
         self.parameters = component.parameters
         self.fatal = False
+        self.errors: list[str] = []  # the FMU's logged errors, for the message of a failed call
+        self.callbacks = _collecting_callbacks(self.errors)
+
+    def instantiate(self) -> None:
+        """fmi2Instantiate with a logger that keeps the FMU's error messages (nothing is printed)."""
+        self.slave.instantiate(callbacks=self.callbacks)
+
+    @contextlib.contextmanager
+    def reporting(self) -> Iterator[None]:
+        """Turn fmpy's exception for a failed call into :class:`FmuError` with the FMU's message."""
+        try:
+            yield
+        except FMICallException as error:
+            self.fatal = self.fatal or error.status == fmi2Fatal
+            raise self.failure(str(error.function), int(error.status)) from None
+
+    def failure(self, function: str, status: int) -> FmuError:
+        """The error of a failed call, with what the FMU logged."""
+        said = self.errors[-1] if self.errors else "no message logged"
+        return FmuError(f"{self.name}: {function} returned {_STATUS.get(status, status)}: {said}")
 
     def reference(self, name: str) -> int:
         try:
@@ -125,7 +195,7 @@ class _Instance:
             status: int = raw(component, *args)
             if status > fmi2Warning:
                 self.fatal = self.fatal or status == fmi2Fatal
-                raise FMICallException(function=function, status=status)
+                raise self.failure(function, status)
             return status
 
         return checked
@@ -193,11 +263,13 @@ class Master:
         instances: list[_Instance] = []
         try:
             for component in self.components:
+                _Interrupts.deferred = True
                 instance = _Instance(component)
-                instance.slave.instantiate()
+                instance.instantiate()
                 instances.append(instance)
             return self._simulate({i.name: i for i in instances}, start_time, stop_time)
         finally:
+            _Interrupts.deferred = False
             for instance in instances:
                 if instance.fatal:  # FMI: after fmi2Fatal, no call into the instance is allowed
                     continue
@@ -207,9 +279,10 @@ class Master:
 
     def _simulate(self, by_name: dict[str, _Instance], start: float, stop: float) -> Trace:
         for instance in by_name.values():
-            instance.slave.setupExperiment(startTime=start)
-            instance.slave.enterInitializationMode()
-            instance.set_parameters()
+            with instance.reporting():
+                instance.slave.setupExperiment(startTime=start)
+                instance.slave.enterInitializationMode()
+                instance.set_parameters()
         order = list(by_name.values())
         # per instance: the outputs read once per step (for connections and the record) ...
         reads: dict[str, list[str]] = {i.name: [] for i in order}
@@ -251,12 +324,16 @@ class Master:
                 stage.inputs[k] = source[j]
             if stage.set_inputs is not None:
                 stage.set_inputs()
-            instance.slave.exitInitializationMode()
+            with instance.reporting():
+                instance.slave.exitInitializationMode()
             if stage.get_outputs is not None:
                 stage.get_outputs()
         sample(0)
         h = self.step
         for n in range(steps):
+            if _Interrupts.pending:
+                _Interrupts.pending = False
+                raise KeyboardInterrupt
             t = start + n * h
             for copies, inputs, put, do_step, get in stages:
                 for k, source, j in copies:
@@ -267,5 +344,8 @@ class Master:
                 if get is not None:
                     get()
             sample(n + 1)
+        if _Interrupts.pending:  # it came during the last step
+            _Interrupts.pending = False
+            raise KeyboardInterrupt
         time: FloatArray = start + self.step * np.arange(steps + 1, dtype=float)
         return Trace(time=time, signals=columns)

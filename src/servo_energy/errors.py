@@ -8,7 +8,15 @@ subclasses built-in errors.
 
 from __future__ import annotations
 
-__all__ = ["BuildError", "InputError", "PlantRecordError", "ProfileError", "RecordError", "ScenarioError"]
+__all__ = [
+    "BuildError",
+    "FmuError",
+    "InputError",
+    "PlantRecordError",
+    "ProfileError",
+    "RecordError",
+    "ScenarioError",
+]
 
 
 class InputError(ValueError):
@@ -57,3 +65,7 @@ class ProfileError(InputError):
 
 class BuildError(RuntimeError):
     """An FMU cannot be built here (no C compiler, a failed compile); the message says what to do."""
+
+
+class FmuError(RuntimeError):
+    """An FMU refused a call during a co-simulation; the message has what the FMU logged."""

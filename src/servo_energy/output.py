@@ -24,8 +24,8 @@ UNITS = {
     "energy_one_way": "J",
     "energy_return": "J",
     "energy_round_trip": "J",
-    "peak_torque": "N m",
-    "peak_speed": "rad/s",
+    "peak_torque": "N m at the motor",
+    "peak_speed": "rad/s at the motor",
     "max_torque": "N m",
     "max_speed": "rad/s",
 }
@@ -138,7 +138,14 @@ def _show(value: Any) -> str:
 
 
 def _print_sweep(record: dict[str, Any]) -> None:
-    print(f"{record['scenario']}  (energies per round trip, J; {record['round_trips']} round trips)")
+    trips = record["round_trips"]
+    print(
+        f"{record['scenario']}  (energies per round trip, J; {trips} round trip{'s' if trips != 1 else ''})"
+    )
+    print(
+        "co-sim: motor terminals, net; consumed: Eq. 11 (P > 0 only); closed: the closed form; "
+        "grid: drawn from the grid through the DC bus"
+    )
     print(f"{'T/s':>8} {'t1/s':>8} {'co-sim':>10} {'consumed':>10} {'closed':>10} {'dev/%':>8} {'grid':>10}")
     for p in record["points"]:
         t1 = "-" if p["t1"] is None else f"{p['t1']:.4g}"
@@ -150,7 +157,7 @@ def _print_sweep(record: dict[str, Any]) -> None:
     varied = best["varied"]
     key = "T" if varied == "T" else "t1"
     print(
-        f"optimum ({varied}): closed form {key} = {best['closed_form'][key]:.4g} s "
+        f"best grid point ({varied}): closed form {key} = {best['closed_form'][key]:.4g} s "
         f"({best['closed_form']['energy_closed_form']:.3f} J), "
         f"co-simulated {key} = {best['cosim'][key]:.4g} s ({best['cosim']['energy_cosim']:.3f} J); "
         f"same grid point: {best['same_point']}"
