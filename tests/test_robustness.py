@@ -132,9 +132,7 @@ def test_a_non_utf8_record_is_one_line(tmp_path: Path) -> None:
         ("distance = 0.25", "distance = 1e300"),
     ],
 )
-def test_mutated_scenarios_are_refused_before_any_fmu_runs(
-    tmp_path: Path, fmus: Path, old: str, new: str
-) -> None:
+def test_mutated_scenarios_end_in_one_line(tmp_path: Path, fmus: Path, old: str, new: str) -> None:
     scenario = scenario_copy(tmp_path, "cartesian_trapezoidal_test_T", (old, new))
     started = time.monotonic()
     done = subprocess.run(run_command(scenario, fmus, "--json"), capture_output=True, text=True, timeout=120)

@@ -121,6 +121,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument(
         "scenario",
         type=Path,
+        nargs="?",  # may also follow --rerun's arguments (taken back from them)
         help="scenario file, or the name of a shipped one (servo-energy examples), "
         "e.g. cartesian_trapezoidal_test_T",
     )
@@ -266,6 +267,11 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
     from .store import PointStore
     from .sweep import run_scenario
 
+    if args.scenario is None:  # "--rerun save x.rrd SCENARIO": --rerun took the scenario too
+        most = 1 if args.rerun and args.rerun[0] == "spawn" else 2
+        if not (args.rerun and len(args.rerun) > most):
+            raise InputError("scenario", None, "required: a scenario file or the name of a shipped one")
+        args.scenario = Path(args.rerun.pop())
     scenario = _scenario(args.scenario)
     if args.round_trips is not None:
         scenario = scenario.with_round_trips(args.round_trips)
@@ -306,6 +312,7 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
         done=done,
         finished=finished,
     )
+    _check_finite(result.record(), args)  # before anything is written: no NaN in result.json
     if store is not None:
         store.finish(result)
     if args.plot is not None:

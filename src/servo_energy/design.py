@@ -14,9 +14,10 @@ from __future__ import annotations
 import csv
 import itertools
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -164,9 +165,18 @@ def design_sweep(
         },
     )
     times = np.reshape(np.asarray(durations, dtype=float), (1, -1))
-    moves = {name: _moves(shaped, name, distance, times, t1_ratio) for name in profiles}
-    energies = {name: np.asarray(move_energy(shaped, move)) for name, move in moves.items()}
-    feasible = {name: _feasible(shaped_axis, move) for name, move in moves.items()}
+    energies = {
+        name: np.asarray(move_energy(shaped, _moves(shaped, name, distance, times, t1_ratio)))
+        for name in profiles
+    }
+
+    def check(name: str, rows: NDArray[np.intp], durations: FloatArray) -> NDArray[np.bool_]:
+        """Whether law ``name`` at ``durations`` keeps plants ``rows`` within their limits."""
+        part_coefficients = _rows(coefficients, rows)
+        move = _moves(part_coefficients, name, distance, durations, t1_ratio)
+        return _feasible(_rows(axis, rows), move)
+
+    limited = check if axis.has_limits else None
     standard = [name for name in profiles if name != "optimal"]
     baseline_move = _moves(
         shaped, baseline.profile, distance, np.full((1, 1), baseline.duration), baseline.t1_ratio
@@ -174,8 +184,8 @@ def design_sweep(
     both = bool(standard) and len(standard) < len(profiles)
     return DesignResult(
         parameters=values,
-        best=_choose(energies, feasible, list(profiles), times[0]),
-        best_standard=_choose(energies, feasible, standard, times[0]) if both else None,
+        best=_choose(energies, list(profiles), times[0], limited),
+        best_standard=_choose(energies, standard, times[0], limited) if both else None,
         baseline_energy=np.asarray(move_energy(shaped, baseline_move))[:, 0],
         baseline_feasible=_feasible(shaped_axis, baseline_move)[:, 0],
         combinations=per_plant * len(profiles) * times.size,
@@ -195,6 +205,16 @@ def _check_plants(kind: str, columns: Mapping[str, FloatArray], varied: Mapping[
             raise InputError(f"{where} {key}", float(value[bad][0]), f"must be a finite number {rule}")
 
 
+def _rows(record: Any, rows: NDArray[np.intp]) -> Any:
+    """The plants ``rows`` of a per-plant dataclass (its array fields indexed, scalars kept)."""
+    changes = {
+        f.name: np.asarray(value)[rows]
+        for f in fields(record)
+        if isinstance(value := getattr(record, f.name), np.ndarray) and value.ndim
+    }
+    return replace(record, **changes)
+
+
 def _feasible(axis: AxisModel, move: Move) -> NDArray[np.bool_]:
     """Within the motor's speed and torque limits (all True where the plant has none)."""
     shape = np.broadcast_shapes(move.shape, np.shape(axis.motor_inertia))
@@ -204,21 +224,41 @@ def _feasible(axis: AxisModel, move: Move) -> NDArray[np.bool_]:
     return ok
 
 
+Check = Callable[[str, NDArray[np.intp], FloatArray], NDArray[np.bool_]]
+
+
 def _choose(
     energies: Mapping[str, FloatArray],
-    feasible: Mapping[str, NDArray[np.bool_]],
     names: Sequence[str],
     times: FloatArray,
+    check: Check | None,
 ) -> Choice:
     """Per plant, the feasible law and T of least energy among ``names`` (the least-energy one
-    where no combination is feasible, marked so)."""
+    where no combination is feasible, marked so).
+
+    Feasibility is checked lazily, in order of energy: each round checks every undecided
+    plant's next-cheapest (law, T), so peaks are computed for about one move per plant.
+    """
     stacked = np.stack([energies[name] for name in names])  # law x plant x T
-    ok = np.stack([np.broadcast_to(feasible[name], stacked.shape[1:]) for name in names])
     laws, plants, count = stacked.shape
     flat = stacked.transpose(1, 0, 2).reshape(plants, laws * count)
-    flat_ok = ok.transpose(1, 0, 2).reshape(plants, laws * count)
-    any_ok: NDArray[np.bool_] = np.asarray(flat_ok.any(axis=1))
-    index = np.where(any_ok, np.argmin(np.where(flat_ok, flat, np.inf), axis=1), np.argmin(flat, axis=1))
+    cheapest = np.argmin(flat, axis=1)
+    index, any_ok = cheapest.copy(), np.ones(plants, dtype=bool)
+    if check is not None:
+        order = np.argsort(flat, axis=1, kind="stable")
+        rank = np.zeros(plants, dtype=np.intp)
+        any_ok[:] = False
+        undecided = np.arange(plants)
+        while undecided.size:
+            candidate = order[undecided, rank[undecided]]
+            good = np.zeros(undecided.size, dtype=bool)
+            for law in np.unique(candidate // count):
+                these = candidate // count == law
+                good[these] = check(names[law], undecided[these], times[candidate[these] % count])
+            index[undecided[good]], any_ok[undecided[good]] = candidate[good], True
+            rank[undecided] += 1
+            undecided = undecided[~good & (rank[undecided] < laws * count)]
+        index = np.where(any_ok, index, cheapest)
     position = index % count
     return Choice(
         profile=[names[i] for i in index // count],
