@@ -12,6 +12,7 @@ import contextlib
 import io
 import json
 import math
+import os
 import re
 import signal
 import subprocess
@@ -239,3 +240,19 @@ def test_an_unreachable_scheduler_is_one_line_within_seconds(tmp_path: Path, fmu
 def test_no_arguments_print_the_usage() -> None:
     done = subprocess.run([sys.executable, "-m", "servo_energy"], capture_output=True, text=True, cwd=ROOT)
     assert done.returncode == 2 and "usage: servo-energy" in done.stderr and "reproduce" in done.stderr
+
+
+def test_spawn_without_a_display_fails_at_once_with_a_hint(tmp_path: Path, fmus: Path) -> None:
+    scenario = scenario_copy(tmp_path, "cartesian_trapezoidal_test_T")
+    environment = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    started = time.monotonic()
+    done = subprocess.run(
+        run_command(scenario, fmus, "--rerun", "spawn"),
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=environment,
+    )
+    assert time.monotonic() - started < 30.0
+    assert done.returncode == 2 and "use --rerun save PATH.rrd or --rerun serve" in done.stderr
+    assert_clean(done.returncode, done.stdout, done.stderr)

@@ -23,6 +23,7 @@ import numpy as np
 
 from . import __version__, shipped
 from .coefficients import round_trip
+from .design import CLOSED_FORM_KEYS
 from .energy import report
 from .errors import BuildError, FmuError, InputError
 from .laws import PROFILES, get_law
@@ -162,7 +163,14 @@ def _parser() -> argparse.ArgumentParser:
     examples.add_argument("--json", action="store_true", help="print one JSON object")
     examples.set_defaults(run=_examples)
 
-    design = commands.add_parser("design", help="closed-form sweep: plant parameters x laws x T")
+    design = commands.add_parser(
+        "design",
+        help="closed-form sweep: plant parameters x laws x T",
+        description="Every plant of the --vary grid x every law x every T, in closed form, the motor's "
+        "limits checked; per plant the least-energy feasible law and T and the saving against the "
+        "baseline move. Energies are J per round trip.",
+        epilog="--vary keys (plant-record keys, SI): " + ", ".join(CLOSED_FORM_KEYS),
+    )
     design.add_argument("plant", type=Path, help="plant record (the values not varied)")
     design.add_argument("--distance", required=True, type=_positive, help="L, m (belt) or rad (gear)")
     design.add_argument(

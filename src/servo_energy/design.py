@@ -94,6 +94,23 @@ class DesignResult:
         return [dict(zip(names, values, strict=True)) for values in zip(*table.values(), strict=True)]
 
 
+CLOSED_FORM_KEYS = (
+    "motor.inertia",
+    "motor.torque_constant",
+    "motor.back_emf_constant",
+    "motor.resistance",
+    "motor.max_speed",
+    "motor.max_torque",
+    "transmission.ratio",
+    "load.mass",
+    "load.inertia",
+    "load.incline",
+    "friction.coulomb",
+    "friction.viscous",
+    "brake.torque",
+)
+"""The plant-record keys a design may vary: those of the closed form and the limits (SI)."""
+
 MAX_COMBINATIONS = 10_000_000
 """Plants x laws x T evaluated at most (memory: a few arrays of that size per law)."""
 
@@ -129,10 +146,11 @@ def design_sweep(
     t1_ratio: float = 1.0 / 3.0,
 ) -> DesignResult:
     """Evaluate every plant x law x T; the best choice per plant and its saving (J per round trip)."""
-    known = {p.name for p in PARAMETERS}
     for key in varied:
-        if key not in known:
-            raise InputError("--vary", key, "is not a plant parameter (e.g. motor.inertia, friction.viscous)")
+        if key not in CLOSED_FORM_KEYS:
+            raise InputError(
+                "--vary", key, f"does not enter the closed form; one of {', '.join(CLOSED_FORM_KEYS)}"
+            )
     for name in (*profiles, baseline.profile):
         if name not in PROFILES:
             raise InputError("profile", name, f"unknown; choose from {', '.join(PROFILES)}")
