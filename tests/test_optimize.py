@@ -57,7 +57,11 @@ def test_ramp_optimum_beats_a_dense_grid(axis, name, distance, duration) -> None
     grid = np.linspace(1e-4, 0.5, 5001)
     energies = energy_at(axis, law, distance, np.full_like(grid, duration), grid)
     assert float(best.energy_round_trip) <= float(np.min(energies)) * (1 + 1e-12)
-    assert 0.0 < rho_star <= 0.5
+    # stationary (or on the t1 = t3 = T/2 edge): its neighbours never cost less
+    for neighbour in (rho_star * (1 - 1e-3), min(0.5, rho_star * (1 + 1e-3))):
+        assert float(energy_at(axis, law, distance, duration, neighbour)) >= float(best.energy_round_trip) * (
+            1 - 1e-13
+        )
 
 
 @settings(max_examples=30, deadline=None)
@@ -75,7 +79,9 @@ def test_joint_optimum_beats_a_2d_grid_and_asymmetric_is_symmetric(axis, name, d
     # unconstrained, t1 = t3 is optimal (the paper's claim, found numerically here)
     assert float(free.move.t1) == pytest.approx(float(free.move.t3), rel=1e-3)
     assert float(free.energy_round_trip) == pytest.approx(float(both.energy_round_trip), rel=1e-9)
-    assert 0.0 < rho_star <= 0.5
+    assert float(energy_at(axis, law, distance, t_star, rho_star)) == pytest.approx(
+        float(both.energy_round_trip), rel=1e-12
+    )  # the reported energy is the move's
 
 
 def test_trapezoidal_ramp_optimum_solves_the_papers_cubic() -> None:
