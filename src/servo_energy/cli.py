@@ -488,7 +488,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (InputError, BuildError, FmuError) as exc:
         print(f"servo-energy: error: {exc}", file=sys.stderr)
         return USAGE_ERROR
-    except (OverflowError, ZeroDivisionError, FloatingPointError) as exc:
+    except (OverflowError, ZeroDivisionError, FloatingPointError, np.linalg.LinAlgError) as exc:
         print(
             f"servo-energy: error: {_given(args)}: {_OUT_OF_RANGE} ({type(exc).__name__}: {exc})",
             file=sys.stderr,

@@ -90,15 +90,16 @@ class PolynomialLaw(MotionLaw):
         coefficients[:, : len(jerk)] = jerk
         coefficients += flat[:, None] * accel  # h, lowest order first
         roots = np.full((flat.size, degree), 0.5)
-        viscous_rows = flat > 0.0
+        with np.errstate(all="ignore"):  # out-of-range plants: no finite companion, no critical time
+            last_column = -coefficients[:, :-1] / coefficients[:, -1:]
+        viscous_rows = (flat > 0.0) & np.all(np.isfinite(last_column), axis=1)
         if np.any(viscous_rows):
-            rows = coefficients[viscous_rows]
-            companion = np.zeros((rows.shape[0], degree, degree))
+            companion = np.zeros((int(np.sum(viscous_rows)), degree, degree))
             companion[:, 1:, :-1] = np.eye(degree - 1)
-            companion[:, :, -1] = -rows[:, :-1] / rows[:, -1:]
+            companion[:, :, -1] = last_column[viscous_rows]
             roots[viscous_rows] = _unit_real(np.linalg.eigvals(companion))
         own = _unit_real(np.polynomial.polynomial.polyroots(jerk)[None, :])[0]
-        roots[~viscous_rows, : own.size] = own
+        roots[flat == 0.0, : own.size] = own
         times = roots.reshape(shape + (degree,)) * duration[..., None]
         return [times[..., k] for k in range(degree)]
 
