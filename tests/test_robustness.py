@@ -256,3 +256,18 @@ def test_spawn_without_a_display_fails_at_once_with_a_hint(tmp_path: Path, fmus:
     assert time.monotonic() - started < 30.0
     assert done.returncode == 2 and "use --rerun save PATH.rrd or --rerun serve" in done.stderr
     assert_clean(done.returncode, done.stdout, done.stderr)
+
+
+@settings(max_examples=40, deadline=30_000, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_mutated_scenarios_end_cleanly(tmp_path: Path, fmus: Path, data: st.DataObject) -> None:
+    """Any numeric value of a scenario mutated: export-ssp (load, check, write) ends cleanly."""
+    text = (ROOT / "scenarios" / "cartesian_trapezoidal_test_T.toml").read_text()
+    values = list(re.finditer(r"= ([-0-9.e]+)", text))
+    chosen = data.draw(st.sampled_from(values))
+    replacement = data.draw(st.one_of(NUMBERS, st.sampled_from(['"x"', "true", "[1]", "1e999"])))
+    mutated = text[: chosen.start(1)] + replacement + text[chosen.end(1) :]
+    scenario = tmp_path / "scenario.toml"
+    scenario.write_text(mutated.replace("../plants/", f"{PLANTS}/"))
+    target = tmp_path / "out.ssp"
+    assert_clean(*run_main(["export-ssp", str(scenario), "-o", str(target), "--fmus", str(fmus), "--json"]))
