@@ -14,6 +14,7 @@ Prints a markdown table for docs/performance.md.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 
@@ -152,6 +153,22 @@ def main() -> None:
         law = get_law(profile, round_trip(plants))
         _, seconds = timed(lambda law=law, mode=mode, extra=extra: optimize(plants, law, L, mode, **extra), 3)
         print(f"| {label} | {seconds:.3f} | {n / seconds:,.0f} |")
+
+    # the same calls with the Cartesian record's limits (314 rad/s, 11.4 N m): exact peaks, no sampling
+    cartesian = load_plant(ROOT / "plants" / "cartesian_axis.toml").axis()
+    rng = np.random.default_rng(1)
+    limited = dataclasses.replace(
+        cartesian, load_inertia=rng.uniform(20.0, 200.0, n), viscous=rng.uniform(0.0, 100.0, n)
+    )
+    print(f"\n| with the motor's limits, {n} Cartesian loads | seconds | optimisations/s | feasible |")
+    print("|---|---|---|---|")
+    cases += [("4-5-6-7 Test T (closed form)", "poly4567", "T", {})]
+    for label, profile, mode, extra in cases:
+        law = get_law(profile, round_trip(limited))
+        best, seconds = timed(
+            lambda law=law, mode=mode, extra=extra: optimize(limited, law, L, mode, **extra), 3
+        )
+        print(f"| {label} | {seconds:.3f} | {n / seconds:,.0f} | {np.mean(best.feasible):.0%} |")
 
 
 if __name__ == "__main__":

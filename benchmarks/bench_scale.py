@@ -1,5 +1,5 @@
 """Sweeps at scale, side by side in one run: 1 process, 2 worker processes, a 2-worker Dask
-cluster; the cost of streaming to Rerun; the closed-form design sweep's throughput.
+cluster; the cost of streaming to Rerun.  (The design sweep: bench_design.py.)
 
 Run:  python benchmarks/bench_scale.py
 Prints markdown tables for docs/performance.md.
@@ -12,12 +12,9 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 from distributed import LocalCluster
 
-from servo_energy.design import Baseline, design_sweep
 from servo_energy.fmi.build import build_fmus
-from servo_energy.plant_record import load_plant
 from servo_energy.rerun_log import RerunStream
 from servo_energy.scenario import load_scenario
 from servo_energy.sweep import run_scenario
@@ -66,21 +63,6 @@ def main() -> None:
         f"\nStreaming to Rerun (save to .rrd, send_columns per point): {streamed:.2f} s "
         f"against {plain:.2f} s "
         f"without: {100 * (streamed / plain - 1):+.1f} %\n"
-    )
-    plant = load_plant(ROOT / "plants" / "cartesian_axis.toml")
-    varied = {
-        "motor.inertia": np.linspace(2e-3, 3e-2, 50),
-        "load.mass": np.linspace(20, 300, 50),
-        "friction.viscous": np.linspace(0, 100, 40),
-    }
-    durations = np.linspace(0.3, 3.0, 100)
-    start = time.perf_counter()
-    result = design_sweep(plant, 0.25, varied, durations, Baseline("trapezoidal", 1.0))
-    seconds = time.perf_counter() - start
-    print(
-        f"| design sweep | combinations | seconds | combinations/s |\n|---|---|---|---|\n"
-        f"| 100 000 plants x 5 laws x 100 T | {result.combinations:,} | {seconds:.2f} | "
-        f"{result.combinations / seconds:,.0f} |"
     )
 
 

@@ -8,8 +8,6 @@ Python only: nothing it imports loads numpy.  A non-finite power or a bad step
 is logged as fmi2Error and the step returns fmi2Discard.
 """
 
-import math
-
 from pythonfmu import Fmi2Slave
 
 from servo_energy.fmi import slave as fmu
@@ -36,8 +34,7 @@ class EnergyMeter(Fmi2Slave):
         fmu.check_step(step_size)
         v = self.values
         powers = [v[name] for name in self.inputs]
-        if not all(map(math.isfinite, powers)):
-            fmu.check_finite(dict(zip(self.inputs, powers, strict=True)))  # names the first bad one
+        fmu.check_finite(self.inputs, powers)
         for (channel, meter), power in zip(self.meters.items(), powers, strict=True):
             meter.add(power, step_size)
             v[f"{channel}_energy"] = meter.energy

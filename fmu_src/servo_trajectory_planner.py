@@ -8,8 +8,6 @@ a refused parameter or step is logged as fmi2Error and the steps return
 fmi2Discard (``servo_energy.fmi.slave.guard``).
 """
 
-import math
-
 from pythonfmu import Fmi2Slave
 
 from servo_energy.fmi import slave as fmu
@@ -64,7 +62,7 @@ class TrajectoryPlanner(Fmi2Slave):
             "energy_round_trip": float(cycle.energy_round_trip),
             "energy_cycle": float(cycle.energy_round_trip * cycle.round_trips),
         }
-        fmu.check_finite(planned)
+        fmu.check_finite(tuple(planned), tuple(planned.values()))
         references = cycle.at_time(0.0)
         v.update(planned)
         v["q_ref"], v["v_ref"], v["a_ref"], v["finished"] = references
@@ -75,7 +73,6 @@ class TrajectoryPlanner(Fmi2Slave):
         if self.sampler is None:
             raise RuntimeError("fmi2DoStep before fmi2ExitInitializationMode")
         q, v, a, finished = self.sampler.sample(current_time + step_size, step_size)
-        if not (math.isfinite(q) and math.isfinite(v) and math.isfinite(a)):
-            fmu.check_finite({"q_ref": q, "v_ref": v, "a_ref": a})  # names the first bad one
+        fmu.check_finite(("q_ref", "v_ref", "a_ref"), (q, v, a))
         values = self.values
         values["q_ref"], values["v_ref"], values["a_ref"], values["finished"] = q, v, a, finished

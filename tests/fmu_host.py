@@ -2,18 +2,12 @@
 
 from __future__ import annotations
 
-from ctypes import byref
 from pathlib import Path
 
-from fmpy import calloc, extract, free, read_model_description  # type: ignore[attr-defined]
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-)
-from fmpy.logging import addLoggerProxy
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+from servo_energy.cosim import logging_callbacks
 
 _EXTRACTED: dict[Path, str] = {}
 
@@ -35,16 +29,8 @@ class Loaded:
         )
         self.slave.freeLibrary = lambda: None  # pythonfmu's library must stay loaded (see cosim.py)
         self.log: list[tuple[int, str, str]] = []
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(self._record)
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(callbacks))
-        self.callbacks = callbacks
-        self.slave.instantiate(loggingOn=True, callbacks=callbacks)
-
-    def _record(self, environment, instance, status, category, message) -> None:  # type: ignore[no-untyped-def]
-        self.log.append((status, (category or b"").decode(), message.decode()))
+        self.callbacks = logging_callbacks(lambda *entry: self.log.append(entry))
+        self.slave.instantiate(loggingOn=True, callbacks=self.callbacks)
 
     def start(self, values: dict[str, float | int | bool]) -> None:
         self.slave.setupExperiment(startTime=0.0)

@@ -1,4 +1,6 @@
-"""Run an SSP package in another master, in its own process; print the final values as JSON.
+"""Our FMUs and SSPs in the other tools: libcosim, fmpy.ssp, OMSimulator's CLI, the FMU checker.
+
+As a script, an SSP package in another master, in its own process; the final values as JSON:
 
     python ssp_hosts.py libcosim SYSTEM.ssp [SYSTEM.ssp ...]
     python ssp_hosts.py fmpy SYSTEM.ssp
@@ -9,16 +11,96 @@ collected, since fmpy applies only a parameter set it is handed).  One JSON
 object per package: ``{"ok": bool, "error": str, "values": {"component.variable": float}}``.
 A process per run: libcosim and fmpy unload the FMUs' libraries, which pythonfmu's
 binary does not survive cleanly (docs/fmus.md).
+
+As a module (tests/test_interop.py, benchmarks/host_matrix.py): the shared tools unpacked, and
+OMSimulator's CLI and the checker run and read the same way.
 """
 
 from __future__ import annotations
 
+import csv
 import json
+import os
+import re
+import subprocess
 import sys
+import sysconfig
+import tarfile
 import zipfile
+from pathlib import Path
 from xml.etree import ElementTree
 
 SSD = "{http://ssp-standard.org/SSP1/SystemStructureDescription}"
+TOOLS = Path(__file__).resolve().parents[2] / "shared" / "tools"
+LIBPYTHON = os.path.join(sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("LDLIBRARY"))
+"""This Python's shared library: a non-Python host preloads it for the pythonfmu FMUs."""
+
+
+def tool(name: str, binary: str, into: Path) -> Path | None:
+    """The shared tool ``name`` unpacked into ``into``: its ``binary``, or None where it is absent."""
+    archive = TOOLS / name / f"{name}-linux64.tar.xz"
+    if not archive.is_file():
+        return None
+    with tarfile.open(archive) as packed:
+        packed.extractall(into, filter="data")
+    path = next(into.rglob(binary))
+    path.chmod(0o755)
+    return path
+
+
+def run_omsimulator(omsimulator: Path, package: Path, result: Path) -> subprocess.CompletedProcess[str]:
+    """OMSimulator's CLI on ``package``, its stop time the SSD's (the CLI's own default is 1 s)."""
+    return subprocess.run(
+        [str(omsimulator), str(package), f"--stopTime={stop_time(str(package))!r}", f"--resultFile={result}"],
+        capture_output=True,
+        text=True,
+        timeout=900,
+        cwd=result.parent,
+        env={**os.environ, "LD_PRELOAD": LIBPYTHON},
+    )
+
+
+def omsimulator_values(result: Path, ssd_name: str) -> tuple[float, dict[str, float]]:
+    """(the last time, s; ``component.variable`` -> its last value) of OMSimulator's result file."""
+    with result.open() as table:
+        rows = list(csv.reader(table, skipinitialspace=True))
+    prefix = f"{ssd_name}.servo_system."
+    columns = zip(rows[0], rows[-1], strict=True)
+    return float(rows[-1][0]), {h[len(prefix) :]: float(x) for h, x in columns if h.startswith(prefix)}
+
+
+def run_checker(fmucheck: Path, fmu: Path, scratch: Path, python: bool) -> tuple[str, int]:
+    """(the log, the exit status) of the FMU Compliance Checker: 2 s at 1 ms, log level 4."""
+    log = scratch / "check.log"
+    done = subprocess.run(
+        [
+            str(fmucheck),
+            "-h",
+            "1e-3",
+            "-s",
+            "2",
+            "-l",
+            "4",
+            "-o",
+            str(scratch / "out.csv"),
+            "-e",
+            str(log),
+            str(fmu),
+        ],
+        capture_output=True,
+        timeout=300,
+        env={**os.environ, "LD_PRELOAD": LIBPYTHON} if python else {"PATH": "/usr/bin:/bin"},
+    )
+    return log.read_text(), done.returncode
+
+
+def clean_verdict(log: str) -> bool:
+    """The checker's verdict: the simulation finished, 0 warnings and errors from the FMU and from it."""
+    return bool(
+        "Simulation finished successfully at time 2" in log
+        and re.search(r"FMU reported:\s*0 warning\(s\) and error\(s\)", log)
+        and re.search(r"Checker reported:\s*0 Warning\(s\)\s*0 Error\(s\)", log)
+    )
 
 
 def stop_time(package: str) -> float:

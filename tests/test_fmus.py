@@ -196,15 +196,21 @@ def test_meter_state_round_trips(fmus: Path) -> None:
     meter.close()
 
 
+def without(module: str) -> str:
+    """Python source that makes ``module`` unimportable in the process that runs it."""
+    return textwrap.dedent(f"""
+        import sys
+        class Without:
+            def find_spec(self, name, path=None, target=None):
+                if name == {module!r} or name.startswith({module + "."!r}):
+                    raise ImportError("{module} is not installed on this host")
+        sys.meta_path.insert(0, Without())
+    """)
+
+
 def test_planner_fmu_needs_numpy_only(fmus: Path) -> None:
     """In a process where scipy cannot be imported, the planner still optimises T (closed form)."""
-    script = textwrap.dedent(f"""
-        import sys
-        class NoScipy:
-            def find_spec(self, name, path=None, target=None):
-                if name == "scipy" or name.startswith("scipy."):
-                    raise ImportError("scipy is not installed on this host")
-        sys.meta_path.insert(0, NoScipy())
+    script = without("scipy") + textwrap.dedent(f"""
         from fmpy import simulate_fmu
         start = {{"timing": 2, "profile": 1, **{CARTESIAN!r}}}
         fmu = {str(fmus / "belt" / "TrajectoryPlanner.fmu")!r}
@@ -224,13 +230,7 @@ def test_planner_fmu_needs_numpy_only(fmus: Path) -> None:
 def test_meter_fmu_needs_python_only(fmus: Path, tmp_path: Path) -> None:
     """The meter's slave, loaded from the FMU's resources as pythonfmu loads it, with numpy unimportable."""
     resources = Path(extract(str(fmus / "EnergyMeter.fmu"), unzipdir=str(tmp_path))) / "resources"
-    script = textwrap.dedent(f"""
-        import sys
-        class NoNumpy:
-            def find_spec(self, name, path=None, target=None):
-                if name == "numpy" or name.startswith("numpy."):
-                    raise ImportError("numpy is not installed on this host")
-        sys.meta_path.insert(0, NoNumpy())
+    script = without("numpy") + textwrap.dedent(f"""
         sys.path.insert(0, {str(resources)!r})
         from servo_energy_meter import EnergyMeter
         meter = EnergyMeter(instance_name="meter", resources={str(resources)!r})

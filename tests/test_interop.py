@@ -8,15 +8,12 @@ they are absent (a user's machine) their tests skip with the reason.
 
 from __future__ import annotations
 
-import csv
 import json
 import os
 import re
 import signal
 import subprocess
 import sys
-import sysconfig
-import tarfile
 import zipfile
 from pathlib import Path
 
@@ -27,28 +24,25 @@ from servo_energy.fmi.build import BUILDS, FmuBuild
 from servo_energy.scenario import load_scenario
 from servo_energy.ssp import export_ssp, identifier
 from servo_energy.sweep import run_point
-from ssp_hosts import stop_time
+from ssp_hosts import (
+    TOOLS,
+    clean_verdict,
+    omsimulator_values,
+    run_checker,
+    run_omsimulator,
+    stop_time,
+    tool,
+)
 
-TOOLS = ROOT.parent / "shared" / "tools"
 SCENARIOS = sorted(p.stem for p in (ROOT / "scenarios").glob("*.toml"))
 Exported = dict[str, tuple[Path, dict[str, float]]]
 COMPARED = ("meter.motor_energy", "meter.grid_energy", "meter.brake_energy", "plant.energy_electrical")
 
 
-def libpython() -> str:
-    """This Python's shared library: a non-Python host preloads it for the pythonfmu FMUs."""
-    return os.path.join(sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("LDLIBRARY"))
-
-
 def unpacked_tool(tmp_path_factory: pytest.TempPathFactory, name: str, binary: str) -> Path:
-    archive = TOOLS / name / f"{name}-linux64.tar.xz"
-    if not archive.is_file():
-        pytest.skip(f"{archive} is absent: {name} is tested where the project's shared tools are")
-    folder = tmp_path_factory.mktemp(name)
-    with tarfile.open(archive) as packed:
-        packed.extractall(folder, filter="data")
-    path = next(folder.rglob(binary))
-    path.chmod(0o755)
+    path = tool(name, binary, tmp_path_factory.mktemp(name))
+    if path is None:
+        pytest.skip(f"{TOOLS / name} is absent: {name} is tested where the project's shared tools are")
     return path
 
 
@@ -124,18 +118,6 @@ def test_every_scenario_runs_in_fmpy_ssp(exported: Exported) -> None:
         assert_our_numbers(result["values"], exported[name][1])
 
 
-def run_omsimulator(omsimulator: Path, package: Path, result: Path) -> subprocess.CompletedProcess[str]:
-    """OMSimulator's CLI on ``package``; its stop time is the SSD's (the CLI's own default is 1 s)."""
-    return subprocess.run(
-        [str(omsimulator), str(package), f"--stopTime={stop_time(str(package))!r}", f"--resultFile={result}"],
-        capture_output=True,
-        text=True,
-        timeout=900,
-        cwd=result.parent,
-        env={**os.environ, "LD_PRELOAD": libpython()},
-    )
-
-
 def test_every_scenario_runs_unchanged_in_omsimulator(
     exported: Exported, omsimulator: Path, tmp_path: Path
 ) -> None:
@@ -147,13 +129,8 @@ def test_every_scenario_runs_unchanged_in_omsimulator(
         # (docs/fmus.md): judge the run by its results, and accept only that abort
         exit_abort = done.returncode == -signal.SIGABRT and "corrupted" in done.stderr
         assert done.returncode == 0 or exit_abort, (name, done.stdout[-2000:], done.stderr[-2000:])
-        with result.open() as table:
-            rows = list(csv.reader(table, skipinitialspace=True))
-        header, last = rows[0], rows[-1]
-        prefix = f"{identifier(name)}.servo_system."
-        columns = zip(header, last, strict=True)
-        values = {h[len(prefix) :]: float(x) for h, x in columns if h.startswith(prefix)}
-        assert float(last[0]) == pytest.approx(stop_time(str(package)))
+        last_time, values = omsimulator_values(result, identifier(name))
+        assert last_time == pytest.approx(stop_time(str(package)))
         assert_our_numbers(values, ours)
 
 
@@ -210,30 +187,7 @@ def test_omsimulator_survives_refused_parameters(
 def test_every_fmu_passes_the_compliance_checker(
     job: FmuBuild, fmus: Path, fmucheck: Path, tmp_path: Path
 ) -> None:
-    log = tmp_path / "check.log"
-    done = subprocess.run(
-        [
-            str(fmucheck),
-            "-h",
-            "1e-3",
-            "-s",
-            "2",
-            "-l",
-            "4",
-            "-o",
-            str(tmp_path / "out.csv"),
-            "-e",
-            str(log),
-            str(job.path(fmus)),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env={**os.environ, "LD_PRELOAD": libpython()} if job.script else {"PATH": "/usr/bin:/bin"},
-    )
-    text = log.read_text()
-    assert "Simulation finished successfully at time 2" in text, text[-2000:]
-    assert re.search(r"FMU reported:\s*0 warning\(s\) and error\(s\)", text), text[-2000:]
-    assert re.search(r"Checker reported:\s*0 Warning\(s\)\s*0 Error\(s\)", text), text[-2000:]
+    log, status = run_checker(fmucheck, job.path(fmus), tmp_path, python=job.script is not None)
+    assert clean_verdict(log), log[-2000:]
     if job.model != "TrajectoryPlanner":  # see docs/fmus.md: pythonfmu's exit with numpy loaded
-        assert done.returncode == 0, (done.returncode, done.stderr[-2000:])
+        assert status == 0, (status, log[-2000:])

@@ -165,7 +165,9 @@ def test_unwritable_outputs_are_one_line(tmp_path: Path, fmus: Path, where: str)
         str(blocker / "d.csv"),
         "--json",
     ]
-    assert_clean(*run_main(design))
+    status, stdout, stderr = run_main(design)
+    assert status == 2 and str(blocker) in stderr  # the path that cannot be a folder
+    assert_clean(status, stdout, stderr)
 
 
 def sweep(tmp_path: Path, fmus: Path, out: Path, *extra: str) -> subprocess.Popen[str]:

@@ -10,7 +10,7 @@
  *
  * Every refusal returns fmi2Error and logs one line naming the variable, the value and
  * its unit (category logStatusError); nothing returns NaN with fmi2OK: a step whose
- * outputs are not finite is refused, and a step asks for at most MAX_SUBSTEPS sub-steps.
+ * outputs are not finite is refused, and a step asks for at most MAX_SUBSTEPS sub-steps (variables.h).
  */
 #include <math.h>
 #include <stdarg.h>
@@ -22,7 +22,6 @@
 #include "drivetrain.h"
 #include "variables.h"
 
-#define MAX_SUBSTEPS 1000000.0 /* sub-steps per communication step */
 #define STATE_MAGIC "SRVPLNT1"
 
 typedef enum { BOUND_ANY, BOUND_NON_NEGATIVE, BOUND_POSITIVE } Bound;

@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import os
 import tempfile
-from collections.abc import Callable
+import zipfile
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
-__all__ = ["write_atomically"]
+__all__ = ["write_atomically", "write_zip"]
 
 
 def _umask() -> int:
@@ -35,3 +36,14 @@ def write_atomically(target: Path, write: Callable[[Path], object]) -> Path:
         Path(scratch).unlink(missing_ok=True)
         raise
     return target
+
+
+def write_zip(target: Path, entries: Mapping[str, bytes]) -> Path:
+    """A zip archive (an FMU) of ``entries`` (name -> bytes), sorted by name, written atomically."""
+
+    def write(scratch: Path) -> None:
+        with zipfile.ZipFile(scratch, "w", zipfile.ZIP_DEFLATED) as archive:
+            for name, data in sorted(entries.items()):
+                archive.writestr(name, data)
+
+    return write_atomically(target, write)

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
-from . import __version__, shipped
+from . import __version__, interrupts, shipped
 from .coefficients import round_trip
 from .design import CLOSED_FORM_KEYS
 from .energy import report
@@ -283,8 +283,6 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
     scenario = _scenario(args.scenario)
     if args.round_trips is not None:
         scenario = scenario.with_round_trips(args.round_trips)
-    if args.workers < 1:
-        raise InputError("--workers", args.workers, "must be >= 1")
     if args.plot is not None and args.plot.suffix != ".png":
         raise InputError("--plot", str(args.plot), "must be a .png file")
     if args.resume and args.out is None:
@@ -476,11 +474,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return USAGE_ERROR
     args = parser.parse_args(argv)
     run: Callable[[argparse.Namespace], dict[str, Any]] = args.run
-    # SIGINT and SIGTERM end the run between FMU steps: finally blocks and exit handlers run
-    from .cosim import interrupt
-
-    signal.signal(signal.SIGINT, interrupt)
-    signal.signal(signal.SIGTERM, interrupt)
+    # SIGINT and SIGTERM end the run (between FMU steps): finally blocks and exit handlers run
+    signal.signal(signal.SIGINT, interrupts.handler)
+    signal.signal(signal.SIGTERM, interrupts.handler)
     try:
         with np.errstate(all="ignore"):  # a numeric failure is reported below, never as a warning
             record = run(args)

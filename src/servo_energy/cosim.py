@@ -39,10 +39,11 @@ from fmpy.fmi2 import (
 )
 from fmpy.logging import addLoggerProxy
 
+from . import interrupts
 from ._types import FloatArray
 from .errors import FmuError
 
-__all__ = ["Component", "Connection", "Master", "Trace", "interrupt"]
+__all__ = ["Component", "Connection", "Master", "Trace", "logging_callbacks"]
 
 Value = float | int | bool
 
@@ -104,35 +105,14 @@ def _extracted(fmu: Path) -> Path:
 _STATUS = {2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal"}
 
 
-class _Interrupts:
-    """Ctrl-C (or SIGTERM) during FMU calls waits for the step to end (see :func:`interrupt`)."""
+def logging_callbacks(log: Callable[[int, str, str], None]) -> fmi2CallbackFunctions:
+    """FMI callbacks whose logger calls ``log(status, category, message)`` (nothing is printed)."""
 
-    deferred = False  # inside the co-simulation loop
-    pending = False  # a signal came while deferred
-
-
-def interrupt(signum: int, frame: object) -> None:
-    """A SIGINT/SIGTERM handler: KeyboardInterrupt now, or after the current step in a co-simulation.
-
-    Raised inside a pythonfmu FMU's Python code, KeyboardInterrupt would become fmi2Fatal;
-    so while the master steps FMUs the signal is only noted, and the master raises it
-    between steps, outside every FMU call.
-    """
-    if _Interrupts.deferred:
-        _Interrupts.pending = True
-    else:
-        raise KeyboardInterrupt
-
-
-def _collecting_callbacks(errors: list[str]) -> fmi2CallbackFunctions:
-    """FMI callbacks whose logger appends each error-or-worse message to ``errors``."""
-
-    def log(environment: object, instance: bytes, status: int, category: bytes, message: bytes) -> None:
-        if status > fmi2Warning:
-            errors.append(message.decode(errors="replace"))
+    def logger(environment: object, instance: bytes, status: int, category: bytes, message: bytes) -> None:
+        log(status, (category or b"").decode(errors="replace"), message.decode(errors="replace"))
 
     callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(log)
+    callbacks.logger = fmi2CallbackLoggerTYPE(logger)
     callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
     callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
     addLoggerProxy(byref(callbacks))  # formats the FMU's variadic message
@@ -156,7 +136,11 @@ class _Instance:
         self.parameters = component.parameters
         self.fatal = False
         self.errors: list[str] = []  # the FMU's logged errors, for the message of a failed call
-        self.callbacks = _collecting_callbacks(self.errors)
+        self.callbacks = logging_callbacks(self._keep_error)
+
+    def _keep_error(self, status: int, category: str, message: str) -> None:
+        if status > fmi2Warning:
+            self.errors.append(message)
 
     def instantiate(self) -> None:
         """fmi2Instantiate with a logger that keeps the FMU's error messages (nothing is printed)."""
@@ -262,14 +246,13 @@ class Master:
         """Simulate from ``start_time`` to ``stop_time`` (s); return the recorded signals."""
         instances: list[_Instance] = []
         try:
-            for component in self.components:
-                _Interrupts.deferred = True
-                instance = _Instance(component)
-                instance.instantiate()
-                instances.append(instance)
-            return self._simulate({i.name: i for i in instances}, start_time, stop_time)
+            with interrupts.deferred():
+                for component in self.components:
+                    instance = _Instance(component)
+                    instance.instantiate()
+                    instances.append(instance)
+                return self._simulate({i.name: i for i in instances}, start_time, stop_time)
         finally:
-            _Interrupts.deferred = False
             for instance in instances:
                 if instance.fatal:  # FMI: after fmi2Fatal, no call into the instance is allowed
                     continue
@@ -331,9 +314,7 @@ class Master:
         sample(0)
         h = self.step
         for n in range(steps):
-            if _Interrupts.pending:
-                _Interrupts.pending = False
-                raise KeyboardInterrupt
+            interrupts.raise_pending()
             t = start + n * h
             for copies, inputs, put, do_step, get in stages:
                 for k, source, j in copies:
@@ -344,8 +325,6 @@ class Master:
                 if get is not None:
                     get()
             sample(n + 1)
-        if _Interrupts.pending:  # it came during the last step
-            _Interrupts.pending = False
-            raise KeyboardInterrupt
+        interrupts.raise_pending()  # one that came during the last step
         time: FloatArray = start + self.step * np.arange(steps + 1, dtype=float)
         return Trace(time=time, signals=columns)

@@ -166,7 +166,7 @@ def design_sweep(
     base = {key: value for key, value in record_values(plant).items()}
     columns = {key: np.full(len(grid), float(value)) for key, value in base.items()}
     columns.update(values)
-    _check_plants(plant.transmission.kind, columns, varied)
+    _check_plants(columns, varied)
     axis = axis_model(plant.transmission.kind, columns)
     coefficients = round_trip(axis)
     per_plant = len(grid)
@@ -210,17 +210,14 @@ def design_sweep(
     )
 
 
-def _check_plants(kind: str, columns: Mapping[str, FloatArray], varied: Mapping[str, FloatArray]) -> None:
+def _check_plants(columns: Mapping[str, FloatArray], varied: Mapping[str, FloatArray]) -> None:
     """Every plant of the grid by the plant's own rules (``--vary`` named for the first refused)."""
+    rules = {p.name: p for p in PARAMETERS}
     for key, value in columns.items():
-        bound = next(p.bound for p in PARAMETERS if p.name == key)
-        bad = ~np.isfinite(value) | (
-            (value <= 0.0) if bound == "positive" else (value < 0.0) if bound == "non_negative" else False
-        )
-        if np.any(bad):
-            where = "--vary" if key in varied else "plant"
-            rule = {"positive": "> 0", "non_negative": ">= 0"}.get(bound, "finite")
-            raise InputError(f"{where} {key}", float(value[bad][0]), f"must be a finite number {rule}")
+        for candidate in np.unique(value):  # the grid's distinct values
+            if (reason := rules[key].refusal(float(candidate))) is not None:
+                where = "--vary" if key in varied else "plant"
+                raise InputError(f"{where} {key}", float(candidate), reason)
 
 
 def _rows(record: Any, rows: NDArray[np.intp]) -> Any:

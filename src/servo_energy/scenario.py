@@ -32,7 +32,7 @@ from typing import Any
 
 from .cycle import CycleSettings
 from .drive.drivetrain import Drivetrain, DrivetrainParameters
-from .drive.parameters import PARAMETERS, record_values
+from .drive.parameters import MAX_SUBSTEPS, PARAMETERS, record_values
 from .errors import InputError, PlantRecordError, ScenarioError
 from .laws import PROFILES, has_ramp_times
 from .plant import Plant
@@ -125,11 +125,9 @@ class Scenario:
         if round_trips < 1:
             raise InputError("--round-trips", round_trips, "must be >= 1")
         changed = replace(self, round_trips=round_trips)
-        if changed.steps_per_point() > MAX_STEPS:
+        if (steps := changed.steps_per_point()) > MAX_STEPS:
             raise InputError(
-                "--round-trips",
-                round_trips,
-                f"gives {changed.steps_per_point()} steps per point, at most {MAX_STEPS}",
+                "--round-trips", round_trips, f"gives {steps} steps per point, at most {MAX_STEPS}"
             )
         return changed
 
@@ -217,13 +215,12 @@ def load_scenario(path: str | Path) -> Scenario:
         description=str(data.get("description", "")),
         paper=_paper(data, where),
     )
-    if scenario.steps_per_point() > MAX_STEPS:
+    if (steps := scenario.steps_per_point()) > MAX_STEPS:
         raise ScenarioError(
             where,
             "motion.round_trips",
             round_trips,
-            f"with dwell {dwell} s and cosim.step {step} s gives {scenario.steps_per_point()} "
-            f"steps per point, at most {MAX_STEPS}",
+            f"with dwell {dwell} s, cosim.step {step} s: {steps} steps per point, at most {MAX_STEPS}",
         )
     return scenario
 
@@ -283,10 +280,6 @@ def _paper(data: Mapping[str, Any], where: str) -> dict[str, float]:
         for key, value in table.items()
         if key != "source"
     }
-
-
-MAX_SUBSTEPS = 1_000_000
-"""Sub-steps of the plant per communication step at most (the ServoPlant FMU's own bound)."""
 
 
 def _check_plant(plant: Plant, parameters: Mapping[str, float], step: float, where: str) -> None:

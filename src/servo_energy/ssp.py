@@ -20,15 +20,14 @@ written for the masters users have, as each of them reads SSP:
 from __future__ import annotations
 
 import re
-import zipfile
 from pathlib import Path
-from xml.dom import minidom
 from xml.etree import ElementTree
 
-from .atomic import write_atomically
+from .atomic import write_zip
 from .cosim import Component, Connection, Value
 from .scenario import Scenario, SweepPoint
 from .sweep import system
+from .xml_text import pretty
 
 __all__ = ["INSPECTED", "export_ssp", "identifier"]
 
@@ -67,17 +66,10 @@ def export_ssp(scenario: Scenario, point: SweepPoint, fmus: Path, target: Path) 
     master, stop = system(scenario, point, fmus)
     components, connections = master.components, master.connections
     ssd = _system_structure(scenario, components, connections, master.step, stop)
-
-    def write(scratch: Path) -> None:
-        with zipfile.ZipFile(scratch, "w", zipfile.ZIP_DEFLATED) as archive:
-            archive.writestr("SystemStructure.ssd", _pretty(ssd))
-            for component in components:
-                if component.parameters:
-                    archive.writestr(f"resources/{component.name}.ssv", _pretty(_parameter_set(component)))
-            for fmu in sorted({c.fmu for c in components}):
-                archive.write(fmu, f"resources/{fmu.name}")
-
-    return write_atomically(target, write)
+    entries = {"SystemStructure.ssd": pretty(ssd)}
+    entries |= {f"resources/{c.name}.ssv": pretty(_parameter_set(c)) for c in components if c.parameters}
+    entries |= {f"resources/{c.fmu.name}": c.fmu.read_bytes() for c in components}
+    return write_zip(target, entries)
 
 
 def _system_structure(
@@ -166,8 +158,3 @@ def _parameter_set(component: Component) -> ElementTree.Element:
         text = str(value).lower() if kind == "Boolean" else str(value) if kind == "Integer" else repr(value)
         ElementTree.SubElement(parameter, _tag(SSV, kind), value=text)
     return root
-
-
-def _pretty(root: ElementTree.Element) -> bytes:
-    text = ElementTree.tostring(root, encoding="UTF-8")
-    return minidom.parseString(text).toprettyxml(indent="  ", encoding="UTF-8")

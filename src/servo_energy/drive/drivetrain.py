@@ -95,12 +95,8 @@ class DrivetrainParameters:
                 raise InputError(name, value, "unknown parameter")
         for p in PARAMETERS:
             value = float(self.values.get(p.name, p.default))
-            ok = math.isfinite(value) and (
-                p.bound == "any" or value > 0.0 or (p.bound == "non_negative" and value == 0.0)
-            )
-            if not ok:
-                rule = "> 0" if p.bound == "positive" else ">= 0"
-                raise InputError(p.name, value, f"must be a finite number {rule} ({p.unit})")
+            if (reason := p.refusal(value)) is not None:
+                raise InputError(p.name, value, reason)
         load_key = "load.mass" if self.kind == "belt" else "load.inertia"
         other = "load.inertia" if self.kind == "belt" else "load.mass"
         if self.get(other) != 0.0:

@@ -7,13 +7,14 @@ into the same names; the FMU registers exactly these variables.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
 if TYPE_CHECKING:
     from ..plant import Plant
 
-__all__ = ["PARAMETERS", "Parameter", "record_values"]
+__all__ = ["MAX_SUBSTEPS", "PARAMETERS", "Parameter", "record_values"]
 
 
 @dataclass(frozen=True)
@@ -27,6 +28,22 @@ class Parameter:
     bound: Literal["positive", "non_negative", "any"] = "positive"
     maximum: float | None = None
 
+    def refusal(self, value: float) -> str | None:
+        """Why ``value`` is refused (the unit in the text), or None where it is allowed."""
+        rule = {"positive": " > 0", "non_negative": " >= 0"}.get(self.bound, "")
+        allowed = math.isfinite(value) and (
+            self.bound == "any" or value > 0.0 or (self.bound == "non_negative" and value == 0.0)
+        )
+        if not allowed:
+            return f"must be a finite number{rule} ({self.unit})"
+        if self.maximum is not None and value > self.maximum:
+            return f"must be <= {self.maximum:g} ({self.unit})"
+        return None
+
+
+MAX_SUBSTEPS = 1_000_000
+"""Plant sub-steps per communication step at most: the ServoPlant FMU refuses a longer step
+(its ``variables.h`` is generated with this bound) and a scenario is checked against it."""
 
 # Units of load-side quantities depend on the transmission: COORDINATE_UNITS resolves
 # "q" (m | rad), "force" (N | N.m), "damping" (N.s/m | N.m.s/rad), "ratio" (m/rad | 1).

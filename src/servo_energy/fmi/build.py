@@ -16,7 +16,6 @@ the FMUs whose hash differs from the installed package's.
 from __future__ import annotations
 
 import hashlib
-import shutil
 import tempfile
 import zipfile
 from dataclasses import dataclass
@@ -25,6 +24,7 @@ from pathlib import Path
 from xml.etree import ElementTree
 
 from .. import __version__
+from ..atomic import write_zip
 from ..shipped import folder
 from .c_plant import build_plant
 from .interfaces import INTERFACES
@@ -133,8 +133,4 @@ def _build_python(job: FmuBuild, source: Path, target: Path, info: BuildInfo) ->
             entries = {name: archive.read(name) for name in archive.namelist() if "__pycache__" not in name}
         root = ElementTree.fromstring(entries["modelDescription.xml"])
         entries["modelDescription.xml"] = complete(root, INTERFACES[job.model], job.kind, info)
-        scratch_fmu = Path(scratch) / "completed.fmu"
-        with zipfile.ZipFile(scratch_fmu, "w", zipfile.ZIP_DEFLATED) as archive:
-            for name, data in sorted(entries.items()):
-                archive.writestr(name, data)
-        shutil.move(str(scratch_fmu), target)
+    write_zip(target, entries)

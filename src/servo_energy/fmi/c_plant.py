@@ -16,11 +16,11 @@ import platform
 import shutil
 import subprocess
 import tempfile
-import zipfile
 from pathlib import Path
 from xml.etree import ElementTree
 
-from ..drive.parameters import PARAMETERS
+from ..atomic import write_zip
+from ..drive.parameters import MAX_SUBSTEPS, PARAMETERS
 from ..errors import BuildError
 from .enumerations import TRANSMISSION_KIND
 from .interfaces import PLANT
@@ -92,6 +92,7 @@ def variables_header(kind: str, guid: str) -> str:
             "",
             f'#define MODEL_GUID "{guid}"',
             f"#define MODEL_KIND {TRANSMISSION_KIND.value(kind)} /* {TRANSMISSION_KIND.legend()} */",
+            f"#define MAX_SUBSTEPS {float(MAX_SUBSTEPS)!r} /* sub-steps per communication step */",
             "",
             "enum {",
             *enums,
@@ -143,14 +144,5 @@ def build_plant(target: Path, kind: str, source: Path, info: BuildInfo) -> Path:
         if built.returncode != 0:
             raise BuildError(f"compiling the ServoPlant FMU failed: {built.stderr.strip()}")
         (root / "modelDescription.xml").write_bytes(description)
-        _zip(root, target)
-    return target
-
-
-def _zip(folder: Path, target: Path) -> None:
-    """Zip ``folder`` into ``target`` atomically, entries sorted."""
-    scratch = target.with_name(f".{target.name}.tmp")
-    with zipfile.ZipFile(scratch, "w", zipfile.ZIP_DEFLATED) as archive:
-        for path in sorted(p for p in folder.rglob("*") if p.is_file()):
-            archive.write(path, path.relative_to(folder).as_posix())
-    scratch.replace(target)
+        entries = {p.relative_to(root).as_posix(): p.read_bytes() for p in root.rglob("*") if p.is_file()}
+    return write_zip(target, entries)

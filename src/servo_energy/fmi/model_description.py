@@ -18,10 +18,10 @@ import hashlib
 import uuid
 from collections.abc import Iterable
 from dataclasses import dataclass
-from xml.dom import minidom
 from xml.etree import ElementTree
 
 from .. import __version__
+from ..xml_text import pretty
 from .enumerations import Enumeration
 from .interfaces import Variable
 from .units import BASE_UNITS, resolve
@@ -175,8 +175,8 @@ def complete(
         ElementTree.SubElement(listed, "Unknown", index=str(index), dependencies="")
         ElementTree.SubElement(initial, "Unknown", index=str(index))
     root.set("guid", "")
-    root.set("guid", "{" + str(uuid.UUID(bytes=hashlib.sha256(_serialise(root)).digest()[:16])) + "}")
-    return _serialise(root)
+    root.set("guid", "{" + str(uuid.UUID(bytes=hashlib.sha256(pretty(root)).digest()[:16])) + "}")
+    return pretty(root)
 
 
 def build_hash_of(description: bytes) -> str | None:
@@ -190,13 +190,6 @@ def _variability(var: Variable) -> str:
     if var.causality == "parameter":
         return "fixed"
     return "continuous" if var.kind == "Real" else "discrete"
-
-
-def _serialise(root: ElementTree.Element) -> bytes:
-    text = minidom.parseString(ElementTree.tostring(root, encoding="UTF-8")).toprettyxml(
-        indent="  ", encoding="UTF-8"
-    )
-    return b"\n".join(line for line in text.splitlines() if line.strip()) + b"\n"
 
 
 def _position(root: ElementTree.Element, tag: str) -> int:

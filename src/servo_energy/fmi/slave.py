@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Callable, Iterable, MutableMapping
+from collections.abc import Callable, Iterable, MutableMapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -119,11 +119,12 @@ def check_step(step_size: float) -> None:
         raise InputError("communicationStepSize", step_size, "must be a finite number > 0 s")
 
 
-def check_finite(values: dict[str, float]) -> None:
-    """Refuse the first value of ``values`` that is not a finite number."""
-    for name, value in values.items():
-        if not math.isfinite(value):
-            raise InputError(name, value, "must be a finite number")
+def check_finite(names: Sequence[str], values: Sequence[float]) -> None:
+    """Refuse the first of ``values`` that is not a finite number, by its name (cheap when all are)."""
+    if all(map(math.isfinite, values)):
+        return
+    name, value = next((n, v) for n, v in zip(names, values, strict=True) if not math.isfinite(v))
+    raise InputError(name, value, "must be a finite number")
 
 
 def guard(slave: Any, call: str, action: Callable[..., None], *args: float) -> bool:
