@@ -19,6 +19,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from servo_energy.machine_cycle import is_machine_cycle
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -33,7 +35,7 @@ def run_all(tree: Path, fmus: Path) -> tuple[dict[str, float], dict[str, float]]
         capture_output=True,
     )
     seconds, optima = {}, {}
-    for scenario in sorted((tree / "scenarios").glob("*.toml")):
+    for scenario in sorted(p for p in (tree / "scenarios").glob("*.toml") if not is_machine_cycle(p)):
         start = time.perf_counter()
         done = subprocess.run(
             [*command, "run", str(scenario), "--fmus", str(fmus), "--json"],

@@ -21,6 +21,7 @@ import pytest
 
 from conftest import ROOT, scenario_copy
 from servo_energy.fmi.build import BUILDS, FmuBuild
+from servo_energy.machine_cycle import is_machine_cycle
 from servo_energy.scenario import load_scenario
 from servo_energy.ssp import export_ssp, identifier
 from servo_energy.sweep import run_point
@@ -34,7 +35,7 @@ from ssp_hosts import (
     tool,
 )
 
-SCENARIOS = sorted(p.stem for p in (ROOT / "scenarios").glob("*.toml"))
+SCENARIOS = sorted(p.stem for p in (ROOT / "scenarios").glob("*.toml") if not is_machine_cycle(p))
 Exported = dict[str, tuple[Path, dict[str, float]]]
 COMPARED = ("meter.motor_energy", "meter.grid_energy", "meter.brake_energy", "plant.energy_electrical")
 

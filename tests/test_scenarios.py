@@ -12,6 +12,7 @@ import pytest
 
 from conftest import ROOT
 from servo_energy.errors import ScenarioError
+from servo_energy.machine_cycle import is_machine_cycle
 from servo_energy.scenario import load_scenario
 
 GOOD = (ROOT / "scenarios" / "cartesian_trapezoidal_test_T.toml").read_text()
@@ -31,7 +32,7 @@ def test_shipped_scenarios_load() -> None:
         "ballscrew_z": (4, 0.2),
         "index_table": (4, 1.5708),
     }
-    for path in sorted((ROOT / "scenarios").glob("*.toml")):
+    for path in sorted(p for p in (ROOT / "scenarios").glob("*.toml") if not is_machine_cycle(p)):
         scenario = load_scenario(path)
         prefix = next(k for k in expected if path.name.startswith(k))
         assert scenario.round_trips == expected[prefix][0]

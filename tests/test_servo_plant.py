@@ -29,10 +29,11 @@ from servo_energy.drive.parameters import record_values
 from servo_energy.fmi.build import BUILDS, build_fmus, build_hash, default_source, ensure_fmus
 from servo_energy.fmi.enumerations import TRANSMISSION_KIND
 from servo_energy.fmi.interfaces import PLANT
+from servo_energy.machine_cycle import is_machine_cycle
 from servo_energy.names import coordinate
 from servo_energy.scenario import load_scenario
 
-SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
+SCENARIOS = sorted(p for p in (ROOT / "scenarios").glob("*.toml") if not is_machine_cycle(p))
 OUTPUTS = [v.name for v in PLANT if v.causality == "output"]
 FMI_ERROR = 3
 

@@ -28,13 +28,16 @@ from .drive.parameters import record_values
 from .energy import report
 from .errors import BuildError, FmuError, InputError
 from .laws import PROFILES, get_law
+from .machine_cycle import OBJECTIVES
 from .optimize import MODES, optimize
 from .output import optimum_record, print_records, report_record, reproduction_records
 from .plant_record import load_plant
 from .regeneration import NET, BusModel, Policy
 from .reproduction import default_plants_dir, reproduce
+from .schedule import MAX_SCHEDULES
 
 if TYPE_CHECKING:
+    from .machine_cycle import MachineCycle
     from .rerun_log import RerunStream
     from .scenario import Scenario
     from .sweep import PointResult
@@ -200,6 +203,38 @@ def _parser() -> argparse.ArgumentParser:
     ssp.add_argument("--fmus", type=Path, default=DEFAULT_FMUS, help="built FMUs (built here when missing)")
     ssp.add_argument("--json", action="store_true", help="print one JSON object")
     ssp.set_defaults(run=_export_ssp)
+
+    plan = commands.add_parser(
+        "schedule",
+        help="a machine cycle on one DC bus: when and how fast each axis moves for the least grid energy",
+        description="The bus closed form of a machine cycle (scenarios with machine = ...) for the program "
+        "as written, each move at its own optimum, and the schedule found by screening a grid of "
+        "schedules and refining the best exactly. Energies are J per cycle in the steady state.",
+    )
+    plan.add_argument(
+        "cycle", type=Path, help="machine cycle file, or a shipped one's name: gantry_pick_place"
+    )
+    plan.add_argument(
+        "--objective", choices=OBJECTIVES, help="minimise grid or chopper energy, or peak grid power"
+    )
+    plan.add_argument(
+        "--schedules",
+        type=_count(MAX_SCHEDULES),
+        default=1_000_000,
+        help=f"schedules in the screen's grid (default 1000000, at most {MAX_SCHEDULES})",
+    )
+    plan.add_argument(
+        "--capacitance",
+        metavar="C1,C2,...",
+        help="also every plan on the same bus with these capacitances, F, and the least one that needs "
+        "no chopper",
+    )
+    plan.add_argument("--plot", type=Path, help="draw grid energy against one move's start to this PNG")
+    plan.add_argument(
+        "--offset", metavar="MOVE", help="the move whose start --plot varies (default: the last)"
+    )
+    plan.add_argument("--json", action="store_true", help="print one JSON object")
+    plan.set_defaults(run=_schedule)
 
     examples = commands.add_parser("examples", help="list the shipped plant records and scenarios")
     examples.add_argument("--copy", type=Path, metavar="DIR", help="copy them into DIR (plants/, scenarios/)")
@@ -478,6 +513,58 @@ def _design(args: argparse.Namespace) -> dict[str, Any]:
         "plants_whose_best_T_is_at_max_T": int(np.sum(chosen.at_bound)),
         "plants_whose_baseline_is_infeasible": int(np.sum(~result.baseline_feasible)),
     }
+
+
+def _machine_cycle(path: Path) -> MachineCycle:
+    """The machine cycle file ``path``, or the shipped one of that name."""
+    from .machine_cycle import load_machine_cycle
+
+    if not path.exists() and (found := shipped.scenario(str(path))) is not None:
+        path = found
+    return load_machine_cycle(path)
+
+
+def _schedule(args: argparse.Namespace) -> dict[str, Any]:
+    from dataclasses import replace
+
+    from .schedule import optimise_schedule
+    from .schedule_figure import plot_offset
+    from .schedule_output import capacitance_sweep, schedule_record
+
+    cycle = _machine_cycle(args.cycle)
+    if args.objective:
+        cycle = replace(cycle, objective=args.objective)
+    names = [m.name for m in cycle.moves]
+    offset = args.offset or names[-1]
+    if offset not in names:
+        raise InputError("--offset", offset, f"must be a move of the cycle: {', '.join(names)}")
+    capacitances = _capacitances(args.capacitance) if args.capacitance else []
+    if args.plot is not None and args.plot.suffix != ".png":
+        raise InputError("--plot", str(args.plot), "must end in .png")
+    result = optimise_schedule(cycle, args.schedules)
+    record = schedule_record(result)
+    if capacitances:
+        record["capacitance_sweep"] = capacitance_sweep(result, capacitances)
+    if args.plot is not None:
+        record["plot"] = str(plot_offset(result, names.index(offset), args.plot))
+    return record
+
+
+def _capacitances(text: str) -> list[float]:
+    """``C1,C2,...`` in F: each finite and > 0, at most MAX_CAPACITANCES of them."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise InputError("--capacitance", text, "must be comma-separated numbers (F)") from None
+    if not 1 <= len(values) <= MAX_CAPACITANCES:
+        raise InputError("--capacitance", text, f"must list 1 to {MAX_CAPACITANCES} capacitances")
+    for value in values:
+        if not (math.isfinite(value) and value > 0.0):
+            raise InputError("--capacitance", value, "must be a finite number > 0 (F)")
+    return values
+
+
+MAX_CAPACITANCES = 100
 
 
 def _reproduce(args: argparse.Namespace) -> dict[str, Any]:

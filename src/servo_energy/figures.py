@@ -9,6 +9,7 @@ paper's theoretical and experimental optima.  Energies per round trip, J.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -18,7 +19,7 @@ from .laws import get_law
 from .optimize import optimize
 from .sweep import SweepResult
 
-__all__ = ["plot_sweep"]
+__all__ = ["plot_sweep", "save_figure"]
 
 
 def plot_sweep(result: SweepResult, target: Path) -> Path:
@@ -108,8 +109,15 @@ def plot_sweep(result: SweepResult, target: Path) -> Path:
     ax.set_xlabel(f"{varied} / s" if varied == "T" else f"t1 = t3 / s  (T = {scenario.duration:g} s)")
     ax.set_ylabel("energy per round trip / J")
     ax.set_title(scenario.name, fontsize=10)
+    return save_figure(figure, ax, target, legend_size=7.5)
+
+
+def save_figure(figure: Any, ax: Any, target: Path, legend_size: float = 8.0) -> Path:
+    """Grid and legend on ``ax``, ``figure`` written to ``target`` (PNG, folders made) and closed."""
+    import matplotlib.pyplot as plt
+
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7.5)
+    ax.legend(fontsize=legend_size)
     figure.tight_layout()
     target.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(target)

@@ -146,6 +146,11 @@ def print_records(record: dict[str, Any]) -> None:
     if "points" in record:
         _print_sweep(record)
         return
+    if "scheduled" in record:
+        from .schedule_output import print_schedule
+
+        print_schedule(record)
+        return
     width = max(len(key) for key in record)
     for key, value in record.items():
         if key == "units":

@@ -50,6 +50,7 @@ __all__ = [
     "holding_torque",
     "consumed_energy",
     "move_profile",
+    "piece_bounds",
     "regenerated_energy",
     "sweep_shape",
     "torque_along",
@@ -93,10 +94,16 @@ class Forces:
         return power
 
 
-def torque_along(axis: AxisModel, move: Move, direction: int, t: FloatArray) -> Forces:
-    """``F``, ``tau`` and ``p`` of the move in its own forward coordinate at times ``t`` (leading axes)."""
+def torque_along(
+    axis: AxisModel, move: Move, direction: int, t: FloatArray, origin: Real | None = None
+) -> Forces:
+    """``F``, ``tau`` and ``p`` of the move in its own forward coordinate at times ``t`` (leading axes).
+
+    The load is at ``origin + direction q*(t)``; by default the forward move starts at 0 and
+    the return move at ``L``."""
     kin = move.at_time(t)
-    position = kin.q if direction > 0 else np.asarray(move.distance) - kin.q
+    start = (0.0 if direction > 0 else move.distance) if origin is None else origin
+    position = np.asarray(start) + direction * kin.q
     force = axis.load_inertia * kin.a + axis.viscous * kin.v + axis.resisting_force
     force = force + direction * axis.gravity(position)
     eta = np.asarray(axis.efficiency, dtype=float)
@@ -169,22 +176,7 @@ def move_profile(axis: AxisModel, move: Move, direction: int) -> MoveProfile:
         if isinstance(move.law, Cycloidal):
             return cycloid_profile(axis, move, direction)
     shape = sweep_shape(axis, move.shape)
-    cuts = _cut_times(axis, move, shape)
-    lo, hi = cuts[:-1], cuts[1:]
-
-    def root(name: str, a: FloatArray, b: FloatArray) -> FloatArray:
-        return _root(lambda t: getattr(torque_along(axis, move, direction, t), name), a, b)
-
-    lossy = not np.all(np.asarray(axis.efficiency) == 1.0)
-    switch = root("force", lo, hi) if lossy else hi
-    bounds = []
-    for a, b in ((lo, switch), (switch, hi)) if lossy else ((lo, hi),):
-        first, second = root("current", a, b), root("voltage", a, b)
-        bounds += [a, np.minimum(first, second), np.maximum(first, second)]
-    starts = np.stack(bounds)  # (pieces per interval, intervals, ...)
-    ends = np.concatenate([starts[1:], hi[None]])
-    a = starts.swapaxes(0, 1).reshape((-1, *shape))
-    b = ends.swapaxes(0, 1).reshape((-1, *shape))
+    a, b = piece_bounds(axis, move, direction)
     half, middle = 0.5 * (b - a), 0.5 * (a + b)
     spread = (slice(None),) + (None,) * (1 + len(shape))
     nodes = middle[None] + half[None] * _X[spread]
@@ -196,6 +188,33 @@ def move_profile(axis: AxisModel, move: Move, direction: int) -> MoveProfile:
     at_ends = torque_along(axis, move, direction, np.concatenate([a, b])).torque
     peak = np.maximum(np.max(np.abs(torque_nodes), axis=(0, 1)), np.max(np.abs(at_ends), axis=0))
     return MoveProfile(energies=energies, torque_squared=torque_squared, peak_torque=peak)
+
+
+def piece_bounds(
+    axis: AxisModel, move: Move, direction: int, origin: Real | None = None
+) -> tuple[FloatArray, FloatArray]:
+    """``(start, end)`` of each piece of the move (leading axis, time order, s from the move's start).
+
+    Cut at the law's critical times and phase edges, then at the roots of ``F`` (where the lossy
+    transmission's factor switches) and of ``i`` and ``e``: on each piece ``F``, ``i`` and
+    ``e`` keep their signs, so ``p = e i`` has one sign and every term is smooth.  A root that
+    does not exist gives an empty piece.  ``origin``: see :func:`torque_along`."""
+    shape = sweep_shape(axis, move.shape)
+    cuts = _cut_times(axis, move, shape)
+    lo, hi = cuts[:-1], cuts[1:]
+
+    def root(name: str, a: FloatArray, b: FloatArray) -> FloatArray:
+        return _root(lambda t: getattr(torque_along(axis, move, direction, t, origin), name), a, b)
+
+    lossy = not np.all(np.asarray(axis.efficiency) == 1.0)
+    switch = root("force", lo, hi) if lossy else hi
+    bounds = []
+    for a, b in ((lo, switch), (switch, hi)) if lossy else ((lo, hi),):
+        first, second = root("current", a, b), root("voltage", a, b)
+        bounds += [a, np.minimum(first, second), np.maximum(first, second)]
+    starts = np.stack(bounds)  # (pieces per interval, intervals, ...)
+    ends = np.concatenate([starts[1:], hi[None]])
+    return starts.swapaxes(0, 1).reshape((-1, *shape)), ends.swapaxes(0, 1).reshape((-1, *shape))
 
 
 def trapezoid_profile(axis: AxisModel, move: Move, direction: int) -> MoveProfile:
@@ -254,17 +273,16 @@ def cycloid_profile(axis: AxisModel, move: Move, direction: int) -> MoveProfile:
     kr, eta = np.asarray(axis.ratio), np.asarray(axis.efficiency)
     constant = axis.resisting_force + direction * axis.gravity_force
     back_emf = axis.back_emf_constant / kr
-    energies: list[FloatArray] = []
-    torque_squared, peak = np.zeros(shape), np.zeros(shape)
     # the cruise: v = top, a = 0
     force = axis.viscous * top + constant
     torque = kr * np.where(force >= 0.0, 1.0 / eta, eta) * force
     current = torque / axis.torque_constant
     cruise = duration - t1 - t3
-    energies.append(current * (axis.resistance * current + back_emf * top) * cruise)
-    torque_squared = torque_squared + torque**2 * cruise
-    peak = np.maximum(peak, np.abs(torque) * (cruise > 0.0))
-    for width, offset, sign in ((t1, -0.5, 1.0), (t3, 0.5, -1.0)):  # accelerating, decelerating
+    cruise_energy = current * (axis.resistance * current + back_emf * top) * cruise
+    torque_squared = torque**2 * cruise
+    peak = np.abs(torque) * (cruise > 0.0)
+    phases: list[list[FloatArray]] = [[], []]  # accelerating, decelerating: each in time order
+    for energies, width, offset, sign in ((phases[0], t1, -0.5, 1.0), (phases[1], t3, 0.5, -1.0)):
         c, cs, ws = 0.5 * top, offset * top, sign * top * math.pi / (2.0 * width)
         force_terms = (axis.viscous * c + constant, axis.viscous * cs, axis.load_inertia * ws)
         ramp = (c, cs, ws)
@@ -292,7 +310,8 @@ def cycloid_profile(axis: AxisModel, move: Move, direction: int) -> MoveProfile:
                         _trig_product(tau, tau, x1) - _trig_product(tau, tau, x0)
                     )
                     peak = np.maximum(peak, np.maximum(np.abs(_trig(tau, x0)), np.abs(_trig(tau, x1))))
-    return MoveProfile(energies=np.stack(energies), torque_squared=torque_squared, peak_torque=peak)
+    pieces = np.stack([*phases[0], cruise_energy, *phases[1]])  # in time order: the bus scans them so
+    return MoveProfile(energies=pieces, torque_squared=torque_squared, peak_torque=peak)
 
 
 Terms = tuple[FloatArray, FloatArray, FloatArray]

@@ -37,7 +37,7 @@ from .errors import InputError, PlantRecordError, ScenarioError
 from .laws import PROFILES, has_ramp_times
 from .plant import Plant
 from .plant_record import load_plant
-from .toml_file import number, read_toml, refuse_unknown
+from .toml_file import named_record, number, refuse_unknown
 
 __all__ = ["Scenario", "SweepPoint", "load_scenario"]
 
@@ -140,12 +140,7 @@ def load_scenario(path: str | Path) -> Scenario:
     ScenarioError
         Any violation, naming the file, the key and the value.
     """
-    where = str(path)
-    data = read_toml(path, ScenarioError)
-    refuse_unknown(data, _TOP, where, "", ScenarioError)
-    name = data.get("name")
-    if not isinstance(name, str) or not name.strip():
-        raise ScenarioError(where, "name", name, "required, a non-empty string")
+    where, data, name = named_record(path, _TOP, ScenarioError)
     plant_path = _plant_path(data, Path(path), where)
     try:
         plant = load_plant(plant_path)

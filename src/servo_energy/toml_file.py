@@ -10,7 +10,7 @@ from typing import Any
 
 from .errors import RecordError
 
-__all__ = ["number", "read_toml", "refuse_unknown"]
+__all__ = ["named_record", "number", "read_toml", "refuse_unknown"]
 
 
 def read_toml(path: str | Path, error: type[RecordError]) -> dict[str, Any]:
@@ -48,3 +48,17 @@ def number(
     if value < 0.0:
         raise error(where, field, value, f"must be >= 0 ({unit})")
     return float(value)
+
+
+def named_record(
+    path: str | Path, allowed: set[str], error: type[RecordError]
+) -> tuple[str, dict[str, Any], str]:
+    """``(where, data, name)`` of a record whose top-level keys are ``allowed`` and whose ``name``
+    is a non-empty string, or ``error``."""
+    where = str(path)
+    data = read_toml(path, error)
+    refuse_unknown(data, allowed, where, "", error)
+    name = data.get("name")
+    if not isinstance(name, str) or not name.strip():
+        raise error(where, "name", name, "required, a non-empty string")
+    return where, data, name

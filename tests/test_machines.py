@@ -1,0 +1,390 @@
+"""Machines on one DC bus: records, cycles, the bus closed form, the schedule optimiser.
+
+The bus closed form (Chebyshev interpolants, eigenvalue roots, antiderivative events) is checked
+against a fine simulation of the same powers written independently: 3-point Gauss-Legendre on a
+10 us grid through every axis's breakpoints, each interval where the bus power changes sign
+split at its root by bisection, and the capacitor clipped step by step, cycle after cycle to the
+steady state.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from servo_energy.bus_cycle import (
+    AxisTimeline,
+    PlacedMove,
+    bus_cycle,
+    chopper_free_capacity,
+    evaluate,
+    timelines,
+)
+from servo_energy.coefficients import round_trip
+from servo_energy.drive.components import DcBus
+from servo_energy.drive.parameters import DEFAULTS, record_values
+from servo_energy.errors import ScenarioError
+from servo_energy.laws import get_law
+from servo_energy.machine import MachineBus, MachineRecordError, load_machine
+from servo_energy.machine_cycle import MachineCycle, Schedule, load_machine_cycle
+from servo_energy.plant_record import load_plant
+from servo_energy.regeneration import BusModel, cycle_energy
+from servo_energy.schedule import optimise_schedule, place, screen, shortest_durations
+
+ROOT = Path(__file__).resolve().parents[1]
+GANTRY = ROOT / "plants" / "cartesian_gantry.toml"
+CYCLE = ROOT / "scenarios" / "gantry_pick_place.toml"
+BUS_KEYS = ("capacitance", "supply_voltage", "supply_resistance", "chopper_on", "chopper_resistance")
+
+
+def fine_simulation(
+    axes: list[AxisTimeline], period: float, bus: MachineBus, step: float = 1e-5
+) -> tuple[float, float, float]:
+    """``(grid, chopper, peak grid power)`` per cycle in the steady state, integrated numerically
+    (3-point Gauss-Legendre on each interval)."""
+    edges = np.unique(
+        np.clip(
+            np.concatenate([np.arange(0.0, period, step), [period], *(a.breakpoints() for a in axes)]),
+            0,
+            period,
+        )
+    )
+
+    def power(t: np.ndarray) -> np.ndarray:
+        return sum((a.dc_power(t) for a in axes), np.zeros(np.shape(t)))
+
+    lo, hi = edges[:-1], edges[1:]
+    inset = 1e-13 * (hi - lo)
+    p_lo, p_hi = power(lo + inset), power(hi - inset)
+    change = np.nonzero((p_lo > 0.0) != (p_hi > 0.0))[0]
+    a, b, fa = lo[change] + inset[change], hi[change] - inset[change], p_lo[change]
+    for _ in range(60):  # bisection, vectorised over the intervals that change sign
+        middle = 0.5 * (a + b)
+        same = (power(middle) > 0.0) == (fa > 0.0)
+        a, b = np.where(same, middle, a), np.where(same, b, middle)
+    edges = np.sort(np.concatenate([edges, 0.5 * (a + b)]))
+    lo, hi = edges[:-1], edges[1:]
+    keep = hi > lo
+    middle, half = 0.5 * (lo[keep] + hi[keep]), 0.5 * (hi[keep] - lo[keep])
+    offset = math.sqrt(0.6) * half  # 3-point Gauss-Legendre: the ends, where P may jump, are not used
+    energies = (
+        half / 9.0 * (5.0 * power(middle - offset) + 8.0 * power(middle) + 5.0 * power(middle + offset))
+    )
+    peak_candidates = power(middle)
+    if bus.supply == "regenerative":
+        eta = bus.supply_efficiency
+        drawn = np.sum(np.maximum(energies, 0.0)) / eta
+        return (
+            float(drawn - eta * np.sum(np.maximum(-energies, 0.0))),
+            0.0,
+            float(np.max(peak_candidates) / eta),
+        )
+    capacity, stored = bus.storable_energy, 0.0
+    previous = -1.0
+    for _ in range(64):
+        start, grid, chopper, peak = stored, 0.0, 0.0, 0.0
+        for energy, p in zip(energies.tolist(), peak_candidates.tolist(), strict=True):
+            if energy > 0.0:
+                supplied = max(energy - stored, 0.0)
+                stored = max(stored - energy, 0.0)
+                grid += supplied
+                if supplied > 0.0:
+                    peak = max(peak, p)
+            else:
+                burnt = max(stored - energy - capacity, 0.0)
+                stored = min(stored - energy, capacity)
+                chopper += burnt
+        if abs(stored - start) <= 1e-12 * capacity and previous >= 0.0:
+            break
+        previous = start
+    return grid, chopper, peak
+
+
+def random_cycle(seed: int, capacitance: float, supply: str = "rectifier") -> tuple[MachineCycle, Schedule]:
+    """The shipped gantry cycle on a bus of ``capacitance`` F, with random durations and offsets."""
+    rng = np.random.default_rng(seed)
+    cycle = load_machine_cycle(CYCLE)
+    bus = cycle.machine.bus
+    machine = replace(
+        cycle.machine,
+        bus=MachineBus(
+            supply, replace(bus.bus, capacitance=capacitance), 0.95 if supply != "rectifier" else 1.0
+        ),
+    )
+    cycle = cycle.with_machine(machine)
+    shortest = shortest_durations(cycle)
+    for _ in range(100):
+        durations = np.array(
+            [
+                lo + rng.uniform(0.0, 0.5) * (m.bounds[1] - lo)
+                for lo, m in zip(shortest, cycle.moves, strict=True)
+            ]
+        )
+        starts, fits = place(cycle, durations, rng.uniform(0.0, 1.0, len(cycle.moves)))
+        if fits:
+            return cycle, Schedule(starts, durations)
+    raise AssertionError("no random schedule fits")
+
+
+@pytest.mark.parametrize(
+    ("seed", "capacitance"),
+    [(1, 2.0e-4), (2, 5.5e-4), (3, 1.0e-3), (4, 3.0e-3), (5, 3.0e-4)],
+)
+def test_bus_closed_form_equals_a_fine_simulation(seed: int, capacitance: float) -> None:
+    cycle, schedule = random_cycle(seed, capacitance)
+    exact = bus_cycle(cycle, schedule)
+    grid, chopper, peak = fine_simulation(timelines(cycle, schedule), cycle.period, cycle.machine.bus)
+    assert exact.grid == pytest.approx(grid, rel=1e-9)
+    assert exact.chopper == pytest.approx(chopper, rel=1e-9, abs=1e-9 * grid)
+    assert exact.peak_grid_power == pytest.approx(peak, rel=1e-3)  # the simulation's peak is sampled
+    levels = exact.levels[:, 1]
+    capacity = cycle.machine.bus.storable_energy
+    if capacitance < 1e-3:  # these small capacitors both fill and empty within the cycle
+        assert np.any(levels >= capacity * (1 - 1e-12)) and np.any(levels <= 1e-12 * capacity)
+        assert exact.chopper > 1.0
+
+
+def test_regenerative_supply_equals_a_fine_simulation() -> None:
+    cycle, schedule = random_cycle(7, 5.5e-4, supply="regenerative")
+    exact = bus_cycle(cycle, schedule)
+    grid, _, peak = fine_simulation(timelines(cycle, schedule), cycle.period, cycle.machine.bus)
+    assert exact.grid == pytest.approx(grid, rel=1e-9)
+    assert exact.chopper == 0.0 and exact.returned > 1.0
+    assert exact.peak_grid_power == pytest.approx(peak, rel=1e-3)
+
+
+@pytest.mark.parametrize("seed", [1, 3])
+def test_the_machine_balances(seed: int) -> None:
+    """grid - chopper = the inverters' DC energy (+ the capacitor's change): each axis's DC energy
+    is its motor's plus its inverter's loss, at the inverter efficiency both ways."""
+    cycle, schedule = random_cycle(seed, 5.5e-4)
+    for cycles in (None, 3):
+        found = bus_cycle(cycle, schedule, cycles)
+        assert abs(found.balance_residual) <= 1e-9 * found.grid
+        assert found.load == pytest.approx(sum(a.dc for a in found.axes), rel=1e-11)
+    for axis, spec in zip(found.axes, cycle.machine.axes, strict=True):
+        eta = spec.inverter_efficiency
+        regenerated = axis.consumed - axis.motor
+        assert axis.dc == pytest.approx(axis.consumed / eta - eta * regenerated, rel=1e-11)
+
+
+LAWS = [
+    ("ballscrew_z.toml", "trapezoidal", 0.2),
+    ("ballscrew_z.toml", "cycloidal", 0.2),
+    ("ballscrew_z.toml", "poly345", 0.2),
+    ("index_table.toml", "trapezoidal", 1.0),
+    ("index_table.toml", "optimal", 1.0),
+    ("cartesian_axis.toml", "cycloidal", 0.25),
+]
+
+
+@pytest.mark.parametrize(("record", "profile", "distance"), LAWS)
+def test_a_single_axis_machine_is_todays_single_axis(record: str, profile: str, distance: float) -> None:
+    """One axis doing the round trip on its own bus: today's piecewise bus policy and net energy."""
+    plant = load_plant(ROOT / "plants" / record)
+    axis, values = plant.axis(), record_values(plant)
+    law = get_law(profile, round_trip(axis))
+    duration, dwell = 1.1, 0.4
+    ramp = duration / 3 if law.has_ramp_times else None
+    move = law.plan(distance, duration, ramp, ramp)
+    today = cycle_energy(axis, move, dwell)
+    model = BusModel.from_values(values)
+    bus = MachineBus(
+        "rectifier", DcBus(**{k: values.get(f"dc_bus.{k}", DEFAULTS[f"dc_bus.{k}"]) for k in BUS_KEYS})
+    )
+    period = 2.0 * (duration + dwell)
+    placed = [PlacedMove(move, 1, 0.0, 0.0), PlacedMove(move, -1, distance, duration + dwell)]
+    machine = evaluate([AxisTimeline("a", axis, model.inverter_efficiency, placed, period)], period, bus)
+    grid, chopper = today.bus(model)
+    assert machine.grid == pytest.approx(float(grid), rel=1e-11)
+    assert machine.chopper == pytest.approx(float(chopper), rel=1e-9, abs=1e-11)
+    assert machine.axes[0].motor == pytest.approx(float(today.net), rel=1e-11)
+    assert machine.axes[0].consumed == pytest.approx(float(today.consumed), rel=1e-11)
+
+
+def test_chopper_free_capacitance() -> None:
+    cycle, schedule = random_cycle(2, 5.5e-4)
+    capacity = chopper_free_capacity(cycle, schedule)
+    span = cycle.machine.bus.bus.chopper_on**2 - cycle.machine.bus.bus.supply_voltage**2
+    for factor, burns in ((1.0 + 1e-6, False), (1.0 - 1e-3, True)):
+        bus = replace(
+            cycle.machine.bus, bus=replace(cycle.machine.bus.bus, capacitance=2 * capacity * factor / span)
+        )
+        found = bus_cycle(cycle.with_machine(replace(cycle.machine, bus=bus)), schedule)
+        assert (found.chopper > 1e-9) == burns
+
+
+def small_cycle(tmp_path: Path) -> MachineCycle:
+    """Two axes of the gantry, three moves free in start, fixed durations: a grid brute force can cover."""
+    text = CYCLE.read_text()
+    moves = text.split("[[move]]")
+    keep = [moves[0]] + [
+        m for m in moves[1:] if '"y"' in m.split("profile")[0] or '"z"' in m.split("profile")[0]
+    ]
+    body = "[[move]]".join(keep).replace('after = ["x_out", "y_out"]', 'after = ["y_out"]')
+    body = body.replace('after = ["x_back", "y_back"]', 'after = ["y_back"]')
+    body = "\n".join(line for line in body.splitlines() if not line.startswith("bounds"))
+    path = tmp_path / "small.toml"
+    path.write_text(body.replace('machine = "../plants/', f'machine = "{ROOT / "plants"}/'))
+    return load_machine_cycle(path)
+
+
+def test_the_screen_agrees_with_the_exact_closed_form(tmp_path: Path) -> None:
+    cycle = small_cycle(tmp_path)
+    durations = cycle.programmed.durations
+    fractions, values, _ = screen(cycle, durations, 4096, cells=2048)
+    for f, value in zip(fractions[:5], values[:5], strict=True):
+        starts, _ = place(cycle, durations, f)
+        assert value == pytest.approx(bus_cycle(cycle, Schedule(starts, durations)).grid, rel=2e-3)
+
+
+def test_the_optimiser_beats_brute_force(tmp_path: Path) -> None:
+    """On a grid brute force evaluates exactly, the optimiser's schedule is at least as good."""
+    cycle = small_cycle(tmp_path)
+    durations = cycle.programmed.durations
+    n = len(cycle.moves)
+    rng = np.random.default_rng(5)
+    grid = rng.uniform(0.0, 1.0, (300, n))
+    grid[:, : n // 2] = np.round(grid[:, : n // 2] * 4) / 4
+    starts, fits = place(cycle, durations, grid)
+    brute = min(bus_cycle(cycle, Schedule(s, durations)).grid for s in starts[fits])
+    result = optimise_schedule(cycle, 4096)
+    assert result.scheduled.bus.grid <= brute + 1e-9
+    assert result.scheduled.bus.grid <= result.programmed.bus.grid + 1e-9
+    assert bool(cycle.feasible(result.scheduled.schedule))
+
+
+def test_the_shipped_gantry() -> None:
+    machine = load_machine(GANTRY)
+    assert [a.name for a in machine.axes] == ["x", "y", "z"]
+    assert machine.bus.storable_energy == pytest.approx(0.5 * 5.5e-4 * (673.0**2 - 540.0**2))
+    assert (
+        machine.axes[0].plant.load.mass_or_inertia == 95.0
+        and machine.axes[2].plant.transmission.kind == "screw"
+    )
+    cycle = load_machine_cycle(CYCLE)
+    assert len(cycle.moves) == 8 and cycle.period == 4.8
+    assert bool(cycle.feasible(cycle.programmed))
+    # the programmed moves keep every axis's peak torque and speed
+    assert np.all(shortest_durations(cycle) <= cycle.programmed.durations + 1e-12)
+
+
+BAD_MACHINES = [
+    ("[[axis]]", "[[axes]]", "axes"),
+    ('supply = "rectifier"', 'supply = "solar"', "dc_bus.supply"),
+    ("chopper_on = 673.0", "chopper_on = 500.0", "dc_bus.chopper_on"),
+    ("capacitance = 5.5e-4", "capacitance = -1.0", "dc_bus.capacitance"),
+    ('name = "y"', 'name = "x"', "axis[1].name"),
+    ('plant = "ballscrew_z.toml"', 'plant = "missing.toml"', "axis[2].plant"),
+    (
+        'inverter_efficiency = 0.97\n\n[[axis]]\nname = "y"',
+        'inverter_efficiency = 1.5\n\n[[axis]]\nname = "y"',
+        "axis[0].inverter_efficiency",
+    ),
+    ("mass = 20.0", "mass = -20.0", "load.mass"),
+]
+
+
+BAD_CYCLES = [
+    ("period = 4.8", "period = -1", "period"),
+    ("period = 4.8", "period = 3.0", "start"),  # the program no longer fits
+    ('axis = "x"', 'axis = "w"', "move[0].axis"),
+    ("distance = 0.25", "distance = 0.3", "axis x"),
+    ('after = ["x_out", "y_out"]', 'after = ["z_pick_up"]', "move[2].after"),
+    ("bounds = [0.6, 1.6]", "bounds = [0.9, 1.6]", "move[0].bounds"),
+    ('profile = "trapezoidal"', 'profile = "jerky"', "move[0].profile"),
+    ("step = 0.001", "step = 0.5", "cosim.step"),
+    ("cycles = 4", "cycles = 0", "cycles"),
+    ("duty = 4000.0", "duty = 9000.0", "duty"),
+    ("lead = 0.3", "lead = nan", "move[2].lead"),
+]
+
+
+CASES = [(GANTRY, "plant", *case) for case in BAD_MACHINES] + [
+    (CYCLE, "machine", *case) for case in BAD_CYCLES
+]
+
+
+@pytest.mark.parametrize(("record", "reference", "old", "new", "field"), CASES)
+def test_bad_records_name_the_field(
+    tmp_path: Path, record: Path, reference: str, old: str, new: str, field: str
+) -> None:
+    """One line naming the field, for each mistake in a machine record or a machine cycle."""
+    text = record.read_text()
+    assert old in text
+    path = tmp_path / record.name
+    plants = ROOT / "plants"
+    path.write_text(text.replace(old, new, 1).replace(f'{reference} = "', f'{reference} = "{plants}/'))
+    loader, error = (
+        (load_machine, MachineRecordError) if record == GANTRY else (load_machine_cycle, ScenarioError)
+    )
+    with pytest.raises(error) as raised:
+        loader(path)
+    message = str(raised.value)
+    assert field in message and "\n" not in message
+
+
+def cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "servo_energy", *args],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=600,
+    )
+
+
+def test_schedule_command(tmp_path: Path) -> None:
+    figure = tmp_path / "offset.png"
+    done = cli(
+        "schedule",
+        "gantry_pick_place",
+        "--schedules",
+        "5000",
+        "--capacitance",
+        "5.5e-4,2e-3",
+        "--plot",
+        str(figure),
+        "--offset",
+        "z_place_down",
+        "--json",
+    )
+    assert done.returncode == 0, done.stderr
+    record = json.loads(done.stdout)
+    plans = [record[name]["grid_J"] for name in ("programmed", "own_optimum", "scheduled")]
+    assert plans[2] <= plans[1] <= plans[0]
+    saving = record["saving_against_programmed"]
+    assert saving["per_cycle"] == pytest.approx(plans[0] - plans[2])
+    year = saving["per_cycle"] * 4000.0 * 3600.0 / 4.8 / 3.6e6
+    assert saving["kWh_per_year"] == pytest.approx(year)
+    sweep = record["capacitance_sweep"]
+    assert sweep[0]["scheduled_grid_J"] == pytest.approx(plans[2])
+    assert sweep[1]["programmed_chopper_J"] <= sweep[0]["programmed_chopper_J"]
+    assert 5.5e-4 < sweep[-1]["programmed_chopper_free_F"] < 1e-2
+    assert figure.stat().st_size > 10_000
+    assert all(math.isfinite(v) for v in plans)
+
+
+@pytest.mark.parametrize(
+    ("args", "field"),
+    [
+        (["--capacitance", "1e-3,-2"], "--capacitance"),
+        (["--capacitance", "big"], "--capacitance"),
+        (["--schedules", "0"], "--schedules"),
+        (["--offset", "nowhere"], "--offset"),
+        (["--plot", "figure.svg"], "--plot"),
+    ],
+)
+def test_schedule_refuses_bad_arguments(args: list[str], field: str) -> None:
+    done = cli("schedule", "gantry_pick_place", *args)
+    assert done.returncode == 2
+    assert (
+        field in done.stderr and len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr
+    )
