@@ -11,7 +11,7 @@ fmi2Discard (``servo_energy.fmi.slave.guard``).
 from pythonfmu import Fmi2Slave
 
 from servo_energy.fmi import slave as fmu
-from servo_energy.fmi.enumerations import MOTION_LAW, TIMING, TRANSMISSION_KIND
+from servo_energy.fmi.enumerations import MOTION_LAW, TIMING
 from servo_energy.fmi.interfaces import PLANNER
 
 
@@ -21,23 +21,18 @@ class TrajectoryPlanner(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.values = {}
-        fmu.register(self, PLANNER, self.values)
-        self.values["transmission.kind"] = TRANSMISSION_KIND.value(fmu.built_kind(self) or "belt")
-        self.failure = None
-        self.cycle = None
-        self.sampler = None
+        fmu.setup_planner(self, PLANNER)
 
     def exit_initialization_mode(self):
         fmu.guard(self, "fmi2ExitInitializationMode", self._plan)
 
     def do_step(self, current_time, step_size):
-        return fmu.guard(self, "fmi2DoStep", self._step, current_time, step_size)
+        return fmu.guard(self, "fmi2DoStep", fmu.step_references, self, current_time, step_size)
 
     def _plan(self):
         import numpy
 
-        from servo_energy.cycle import CycleSampler, CycleSettings, plan_cycle
+        from servo_energy.cycle import CycleSettings, plan_cycle
         from servo_energy.drive.drivetrain import DrivetrainParameters
 
         v = self.values
@@ -66,16 +61,5 @@ class TrajectoryPlanner(Fmi2Slave):
             "energy_cycle": float(cycle.energy_round_trip * cycle.round_trips),
         }
         fmu.check_finite(tuple(planned), tuple(planned.values()))
-        references = cycle.at_time(0.0)
         v.update(planned)
-        v["q_ref"], v["v_ref"], v["a_ref"], v["finished"] = references
-        self.cycle, self.sampler = cycle, CycleSampler(cycle)
-
-    def _step(self, current_time, step_size):
-        fmu.check_step(step_size)
-        if self.sampler is None:
-            raise RuntimeError("fmi2DoStep before fmi2ExitInitializationMode")
-        q, v, a, finished = self.sampler.sample(current_time + step_size, step_size)
-        fmu.check_finite(("q_ref", "v_ref", "a_ref"), (q, v, a))
-        values = self.values
-        values["q_ref"], values["v_ref"], values["a_ref"], values["finished"] = q, v, a, finished
+        fmu.start_references(self, cycle)

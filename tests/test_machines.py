@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from machine_cases import CYCLE, random_cycle
 from servo_energy.bus_cycle import (
     AxisTimeline,
     PlacedMove,
@@ -40,7 +41,6 @@ from servo_energy.schedule import optimise_schedule, place, screen, shortest_dur
 
 ROOT = Path(__file__).resolve().parents[1]
 GANTRY = ROOT / "plants" / "cartesian_gantry.toml"
-CYCLE = ROOT / "scenarios" / "gantry_pick_place.toml"
 BUS_KEYS = ("capacitance", "supply_voltage", "supply_resistance", "chopper_on", "chopper_resistance")
 
 
@@ -105,32 +105,6 @@ def fine_simulation(
             break
         previous = start
     return grid, chopper, peak
-
-
-def random_cycle(seed: int, capacitance: float, supply: str = "rectifier") -> tuple[MachineCycle, Schedule]:
-    """The shipped gantry cycle on a bus of ``capacitance`` F, with random durations and offsets."""
-    rng = np.random.default_rng(seed)
-    cycle = load_machine_cycle(CYCLE)
-    bus = cycle.machine.bus
-    machine = replace(
-        cycle.machine,
-        bus=MachineBus(
-            supply, replace(bus.bus, capacitance=capacitance), 0.95 if supply != "rectifier" else 1.0
-        ),
-    )
-    cycle = cycle.with_machine(machine)
-    shortest = shortest_durations(cycle)
-    for _ in range(100):
-        durations = np.array(
-            [
-                lo + rng.uniform(0.0, 0.5) * (m.bounds[1] - lo)
-                for lo, m in zip(shortest, cycle.moves, strict=True)
-            ]
-        )
-        starts, fits = place(cycle, durations, rng.uniform(0.0, 1.0, len(cycle.moves)))
-        if fits:
-            return cycle, Schedule(starts, durations)
-    raise AssertionError("no random schedule fits")
 
 
 @pytest.mark.parametrize(

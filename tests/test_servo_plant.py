@@ -237,7 +237,7 @@ def test_diverging_parameters_are_refused_not_returned_as_nan(fmus: Path) -> Non
         for n in range(50):
             plant.step(n * 1e-3, 1e-3)
     assert refused.value.status == FMI_ERROR
-    assert any("the plant diverged" in m for _, _, m in plant.log)
+    assert any("the ServoPlant diverged" in m for _, _, m in plant.log)
     plant.close()
 
 

@@ -7,6 +7,11 @@ Entities: ``/<point>/{position,speed}/{reference,actual}``, ``/<point>/motor/{cu
 ``/<point>/energy/{motor,consumed,grid}``, ``/<point>/info``; ``/sweep/energy/{closed_form,
 cosim,consumed}`` against the swept variable; ``/plant`` the plant record.  Units: SI (m or rad,
 A, V, W, J).
+
+``machine_blueprint(plans, axes)`` does the same for a machine cycle (``servo-energy run
+gantry_pick_place --rerun ...``): ``/<plan>/<axis>/position/{reference,actual}``,
+``/<plan>/<axis>/current``, ``/<plan>/<axis>/power/{motor,dc_link}``, ``/<plan>/bus/voltage``,
+``/<plan>/bus/power/{grid,chopper}``, ``/<plan>/bus/energy/stored``, ``/<plan>/info``.
 """
 
 from __future__ import annotations
@@ -39,4 +44,31 @@ def blueprint(points: list[str], varied: str) -> rrb.Blueprint:
             row_shares=[1, 3],
         ),
         rrb.TimePanel(timeline="sim_time"),
+    )
+
+
+def machine_views(plan: str, axes: list[str]) -> rrb.Container:
+    """One plan of a machine cycle: a column per axis (position, current, powers), the bus below."""
+    columns = [
+        rrb.Vertical(
+            rrb.TimeSeriesView(origin=f"/{plan}/{axis}/position", name=f"{axis}: position vs reference"),
+            rrb.TimeSeriesView(origin=f"/{plan}/{axis}/current", name=f"{axis}: motor current"),
+            rrb.TimeSeriesView(origin=f"/{plan}/{axis}/power", name=f"{axis}: motor and DC-link power"),
+            name=axis,
+        )
+        for axis in axes
+    ]
+    bus = rrb.Horizontal(
+        rrb.TimeSeriesView(origin=f"/{plan}/bus/voltage", name="bus voltage"),
+        rrb.TimeSeriesView(origin=f"/{plan}/bus/power", name="grid and chopper power"),
+        rrb.TimeSeriesView(origin=f"/{plan}/bus/energy", name="stored energy"),
+        rrb.TextDocumentView(origin=f"/{plan}/info", name="facts"),
+    )
+    return rrb.Vertical(rrb.Horizontal(*columns), bus, row_shares=[3, 1], name=plan)
+
+
+def machine_blueprint(plans: list[str], axes: list[str]) -> rrb.Blueprint:
+    """One tab per co-simulated plan (programmed, scheduled) of a machine cycle."""
+    return rrb.Blueprint(
+        rrb.Tabs(*(machine_views(plan, axes) for plan in plans)), rrb.TimePanel(timeline="sim_time")
     )

@@ -31,11 +31,15 @@ int drivetrain_compose(Drivetrain *dt, const double *p, TransmissionKind kind, c
     if (linear && p[P_LOAD_UNBALANCE_ANGLE] != 0.0)
         return refuse(message, size, "load.unbalance_angle", p[P_LOAD_UNBALANCE_ANGLE], "rad",
                       "a gear only (a rotary load)");
+    if (p[P_DC_BUS_EXTERNAL] != 0.0 && p[P_DC_BUS_EXTERNAL] != 1.0)
+        return refuse(message, size, "dc_bus.external", p[P_DC_BUS_EXTERNAL], "1",
+                      "must be 0 (the plant's own bus) or 1 (an external DC link)");
     if (!(p[P_DC_BUS_SUPPLY_VOLTAGE] < p[P_DC_BUS_CHOPPER_ON]))
         return refuse(message, size, "dc_bus.chopper_on", p[P_DC_BUS_CHOPPER_ON], "V",
                       "must be above dc_bus.supply_voltage");
     dt->ratio = ratio;
     dt->substep = p[P_DRIVE_SUBSTEP];
+    dt->external = p[P_DC_BUS_EXTERNAL] == 1.0;
     dt->winding.resistance = resistance;
     dt->winding.inductance = p[P_MOTOR_INDUCTANCE] != 0.0 ? p[P_MOTOR_INDUCTANCE] : 1e-3 * resistance;
     dt->winding.torque_constant = p[P_MOTOR_TORQUE_CONSTANT];
@@ -96,7 +100,8 @@ double drivetrain_substeps(const Drivetrain *dt, double step) {
     return count > 1.0 ? count : 1.0;
 }
 
-void drivetrain_start(Drivetrain *dt, double q_ref, double v_ref, double a_ref) {
+void drivetrain_start(Drivetrain *dt, double q_ref, double v_ref, double a_ref, double dc_link_voltage) {
+    if (dt->external) dt->state.bus.voltage = dc_link_voltage;
     dt->state.q_ref = q_ref;
     dt->state.v_ref = v_ref;
     dt->state.a_ref = a_ref;
@@ -153,7 +158,7 @@ static LossyStep solve_lossy(const Drivetrain *dt, double h, const MidpointSyste
  * from the previous reference speed to v_ref across the step; the feed-forward acceleration
  * is (v_ref - v_prev) / step (the exact mean of a jump inside the step).  a_ref decides the
  * standstill: the drive is in position when both reference speeds and accelerations are 0. */
-void drivetrain_step(Drivetrain *dt, double step, double q_ref, double v_ref, double a_ref) {
+void drivetrain_step(Drivetrain *dt, double step, double q_ref, double v_ref, double a_ref, double dc_link_voltage) {
     DrivetrainState *s = &dt->state;
     EnergyAccount *e = &dt->energy;
     const MotorWinding *w = &dt->winding;
@@ -178,8 +183,10 @@ void drivetrain_step(Drivetrain *dt, double step, double q_ref, double v_ref, do
     double load_acceleration_torque = jl * mean_acceleration / kr;
     double electrical = 0.0, joule = 0.0, conversion = 0.0, friction = 0.0, brake = 0.0, potential = 0.0;
     double generated_sum = 0.0, brake_joule_sum = 0.0, transmission_loss = 0.0, inverter_loss = 0.0;
-    double grid_sum = 0.0, rectifier = 0.0, chopper = 0.0, u = s->voltage;
+    double grid_sum = 0.0, rectifier = 0.0, chopper = 0.0, dc_link = 0.0, u;
     CascadeDriveState control = s->drive;
+    if (dt->external) s->bus.voltage = dc_link_voltage; /* held over the step */
+    u = s->voltage;
     s->q_ref = q_ref;
     s->v_ref = v_ref;
     s->a_ref = a_ref;
@@ -198,7 +205,6 @@ void drivetrain_step(Drivetrain *dt, double step, double q_ref, double v_ref, do
         double w_star, i_cmd, r1, tau_g, im, wm = 0.0, tau_load, brake_torque, motor_ac, i_brake, brake_joule;
         double generated, load;
         LossyStep next = {0.0, 0.0, 0.0, 1.0};
-        DcBusStep bus;
         int iteration;
         need += transmission_gravity_torque(lossy, angle, angle);
         tau_ff = rotor_acceleration_torque + transmission_factor(lossy, need, v_cmd) * need;
@@ -238,11 +244,14 @@ void drivetrain_step(Drivetrain *dt, double step, double q_ref, double v_ref, do
         brake_joule_sum += h * brake_joule;
         /* shared DC bus */
         load = inverter_dc_power(&dt->inverter, motor_ac) + inverter_dc_power(&dt->inverter, -generated);
-        bus = dc_bus_step(&dt->bus, &s->bus, h, load);
         inverter_loss += h * (load - motor_ac + generated);
-        grid_sum += h * bus.grid_power;
-        rectifier += h * (bus.grid_power - bus.mid_voltage * dc_bus_rectifier_current(&dt->bus, bus.mid_voltage));
-        chopper += h * bus.chopper_power;
+        dc_link += h * load;
+        if (!dt->external) {
+            DcBusStep bus = dc_bus_step(&dt->bus, &s->bus, h, load);
+            grid_sum += h * bus.grid_power;
+            rectifier += h * (bus.grid_power - bus.mid_voltage * dc_bus_rectifier_current(&dt->bus, bus.mid_voltage));
+            chopper += h * bus.chopper_power;
+        }
     }
     s->current = current;
     s->speed = speed;
@@ -262,6 +271,8 @@ void drivetrain_step(Drivetrain *dt, double step, double q_ref, double v_ref, do
     e->grid += grid_sum;
     e->rectifier += rectifier;
     e->chopper += chopper;
+    e->dc_link += dc_link;
+    s->dc_link_power = dc_link / step;
     s->motor_power = electrical / step;
     s->brake_power = generated_sum / step;
     s->grid_power = grid_sum / step;
@@ -299,6 +310,8 @@ void drivetrain_outputs(const Drivetrain *dt, double *y) {
     y[Y_ENERGY_CHOPPER] = e->chopper;
     y[Y_ENERGY_INVERTER] = e->inverter;
     y[Y_ENERGY_RECTIFIER] = e->rectifier;
-    y[Y_ENERGY_CAPACITOR] = dc_bus_capacitor_energy(&dt->bus, s->bus.voltage);
+    y[Y_ENERGY_CAPACITOR] = dt->external ? 0.0 : dc_bus_capacitor_energy(&dt->bus, s->bus.voltage);
+    y[Y_DC_LINK_POWER] = s->dc_link_power;
+    y[Y_ENERGY_DC_LINK] = e->dc_link;
     y[Y_ENERGY_BALANCE_RESIDUAL] = e->electrical - dissipated - stored;
 }

@@ -11,7 +11,10 @@
  * Multiplying each equation by its midpoint flow gives the energy terms, which therefore
  * close to rounding:
  *   int u i = Joule + d(L i^2/2) + conversion + d(J w^2/2) + friction + brake + potential
- *   grid    = rectifier + chopper + inverters + int u i - brake generation + d(C V^2/2)
+ *   dc link = inverters + int u i - brake generation   (what the inverters take from the bus)
+ *   grid    = rectifier + chopper + dc link + d(C V^2/2)
+ * With an external DC link (dc_bus.external = 1) the bus is another FMU's (a DcBus): its voltage
+ * is an input, held over the step, and the plant's own rectifier, capacitor and chopper are idle.
  */
 #ifndef SERVO_DRIVETRAIN_H
 #define SERVO_DRIVETRAIN_H
@@ -44,6 +47,7 @@ typedef struct {
     double brake_power;   /* W, generated, mean over the last step */
     double grid_power;    /* W, mean over the last step */
     double chopper_power; /* W, mean over the last step */
+    double dc_link_power; /* W, what the inverters took from the bus, mean over the last step */
     double q_ref;         /* load unit, the reference at the start of the step */
     double v_ref;         /* load unit/s */
     double a_ref;         /* load unit/s2 */
@@ -64,6 +68,7 @@ typedef struct {
     double rectifier;       /* rectifier / supply loss */
     double chopper;
     double inverter;        /* both inverters' losses */
+    double dc_link;         /* what the inverters took from the bus */
 } EnergyAccount;
 
 typedef struct {
@@ -72,6 +77,7 @@ typedef struct {
     double load_inertia;  /* j_l = load Kr^2, kg.m2 at the motor */
     double inertia;       /* J = j_r + j_l, kg.m2 */
     double substep; /* s, the inner loops' period */
+    int external;   /* 1: the DC link is an input (another FMU's bus), 0: the plant's own bus */
     MotorWinding winding;
     LoadFriction friction;
     LossyTransmission transmission;
@@ -93,11 +99,13 @@ int drivetrain_compose(Drivetrain *dt, const double *p, TransmissionKind kind, c
 /* The number of sub-steps a communication step of step seconds takes. */
 double drivetrain_substeps(const Drivetrain *dt, double step);
 
-/* Take the references at the start time (the first step interpolates from them). */
-void drivetrain_start(Drivetrain *dt, double q_ref, double v_ref, double a_ref);
+/* Take the references (and an external DC link's voltage, V) at the start time (the first step
+ * interpolates from them). */
+void drivetrain_start(Drivetrain *dt, double q_ref, double v_ref, double a_ref, double dc_link_voltage);
 
-/* Advance step seconds towards the load references at the step's end (see drivetrain.c). */
-void drivetrain_step(Drivetrain *dt, double step, double q_ref, double v_ref, double a_ref);
+/* Advance step seconds towards the load references at the step's end, an external DC link at
+ * dc_link_voltage (V) over the step (see drivetrain.c). */
+void drivetrain_step(Drivetrain *dt, double step, double q_ref, double v_ref, double a_ref, double dc_link_voltage);
 
 /* Write the outputs into y (indexed as variables.h). */
 void drivetrain_outputs(const Drivetrain *dt, double *y);

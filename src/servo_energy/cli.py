@@ -193,6 +193,18 @@ def _parser() -> argparse.ArgumentParser:
         help="with --rerun serve: the address to listen on (default 127.0.0.1, this machine only)",
     )
     run.add_argument("--plot", type=Path, help="draw energy against the swept variable to this PNG")
+    run.add_argument(
+        "--schedule",
+        choices=("programmed", "scheduled", "both"),
+        default="programmed",
+        help="a machine cycle: co-simulate its programmed schedule, the optimiser's, or both",
+    )
+    run.add_argument(
+        "--schedules",
+        type=_count(MAX_SCHEDULES),
+        default=100_000,
+        help="a machine cycle with --schedule scheduled or both: schedules screened (default 100000)",
+    )
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.set_defaults(run=_run)
 
@@ -375,6 +387,8 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
         if not (args.rerun and len(args.rerun) > most):
             raise InputError("scenario", None, "required: a scenario file or the name of a shipped one")
         args.scenario = Path(args.rerun.pop())
+    if _is_machine_cycle(args.scenario):
+        return _run_machine(args)
     scenario = _scenario(args.scenario)
     if args.round_trips is not None:
         scenario = scenario.with_round_trips(args.round_trips)
@@ -428,6 +442,83 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
         viewer.close(result)
         args.then = viewer.serve  # after the results are printed
     return result.record()
+
+
+def _is_machine_cycle(path: Path) -> bool:
+    """Whether ``path`` (or the shipped scenario of that name) is a machine cycle."""
+    from .machine_cycle import is_machine_cycle
+
+    if not path.exists() and (found := shipped.scenario(str(path))) is not None:
+        path = found
+    return path.is_file() and is_machine_cycle(path)
+
+
+def _run_machine(args: argparse.Namespace) -> dict[str, Any]:
+    """Co-simulate a machine cycle (its programmed schedule, the optimiser's, or both) beside its
+    bus closed form; with ``--rerun``, stream every axis and the bus."""
+    from .atomic import write_atomically
+    from .machine_cosim import run_machine
+
+    unsupported = {"--round-trips": args.round_trips, "--resume": args.resume, "--plot": args.plot}
+    unsupported |= {"--scheduler": args.scheduler, "--workers": args.workers if args.workers != 1 else None}
+    for flag, value in unsupported.items():
+        if value:
+            raise InputError(flag, value, "is for single-axis sweeps; a machine cycle sets its cycles itself")
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        raise InputError("--out", str(args.out), "exists and is not a folder")
+    cycle = _machine_cycle(args.scenario)
+    recording = _machine_recording(args, cycle)
+    fmus = _fmus(args.fmus, args.json)
+    schedules = {"programmed": cycle.programmed}
+    if args.schedule in ("scheduled", "both"):
+        from .schedule import optimise_schedule
+
+        schedules["scheduled"] = optimise_schedule(cycle, args.schedules).scheduled.schedule
+        if args.schedule == "scheduled":
+            del schedules["programmed"]
+    record: dict[str, Any] = {"cycle": cycle.name, "machine": cycle.machine.name, "period_s": cycle.period}
+    record["runs"] = {}
+    for plan, schedule in schedules.items():
+        run = run_machine(cycle, schedule, fmus)
+        record["runs"][plan] = run.record()
+        if recording is not None:
+            from .machine_rerun import log_machine_run
+
+            log_machine_run(recording[0], plan, run)
+    _check_finite(record, args)
+    if args.out is not None:
+        text = json.dumps(record, indent=2, allow_nan=False) + "\n"
+        args.out.mkdir(parents=True, exist_ok=True)
+        write_atomically(args.out / "result.json", lambda scratch: scratch.write_text(text))
+    if recording is not None:
+        from .rerun_log import serve_until_stopped
+
+        recording[0].flush()
+        server = recording[1]
+        if server is not None:
+            args.then = lambda: serve_until_stopped(server)
+    return record
+
+
+def _machine_recording(args: argparse.Namespace, cycle: MachineCycle) -> tuple[Any, Any] | None:
+    """The Rerun recording (and served viewer) of ``--rerun`` for a machine cycle, or None."""
+    if args.rerun is None:
+        return None
+    from .machine_rerun import machine_blueprint
+    from .rerun_log import open_recording
+
+    mode, *rest = args.rerun
+    if len(rest) > (0 if mode == "spawn" else 1):
+        raise InputError("--rerun", " ".join(args.rerun), "takes spawn, save PATH.rrd or serve [WEB_PORT]")
+    port = int(rest[0]) if mode == "serve" and rest and rest[0].isdigit() else 9090
+    if mode == "serve" and not 1024 <= port < 65535:
+        raise InputError("--rerun serve", port, "the web port must be an integer in 1024..65534")
+    plans = {"programmed": ["programmed"], "scheduled": ["scheduled"], "both": ["programmed", "scheduled"]}
+    blueprint = machine_blueprint(args.viz, plans[args.schedule], [a.name for a in cycle.machine.axes])
+    path = Path(rest[0]) if mode == "save" and rest else None
+    recording, server = open_recording(mode, path, web_port=port, host=args.host)
+    recording.send_blueprint(blueprint)
+    return recording, server
 
 
 def _viewer(args: argparse.Namespace, scenario: Scenario) -> RerunStream | None:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,7 +30,7 @@ from .names import TIMINGS, Timing
 from .optimize import optimize
 from .plant import AxisModel
 
-__all__ = ["Cycle", "CycleSampler", "CycleSettings", "Timing", "plan_cycle"]
+__all__ = ["Cycle", "CycleSampler", "CycleSettings", "Motion", "Timing", "plan_cycle"]
 
 
 @dataclass(frozen=True)
@@ -102,14 +103,22 @@ class Cycle:
         return float(q[0]), float(v[0]), float(a[0]), bool(finished[0])
 
 
-class CycleSampler:
-    """A cycle sampled on a communication grid, evaluated ahead in blocks (the same formula).
+class Motion(Protocol):
+    """Anything with references at times: a :class:`Cycle`, a machine axis's motion."""
 
-    ``sample(t)`` returns ``Cycle.at_time(t)``; when ``t`` continues the grid of the
+    def at_times(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_]]:
+        """``(q_ref, v_ref, a_ref, finished)`` at ``times`` (s)."""
+        ...
+
+
+class CycleSampler:
+    """A motion sampled on a communication grid, evaluated ahead in blocks (the same formula).
+
+    ``sample(t)`` returns ``motion.at_time(t)``; when ``t`` continues the grid of the
     last block it is a lookup, otherwise a new block starts at ``t``.
     """
 
-    def __init__(self, cycle: Cycle, block: int = 1024) -> None:
+    def __init__(self, cycle: Motion, block: int = 1024) -> None:
         self.cycle, self.block = cycle, block
         self._start, self._step = math.nan, math.nan
         self._values: tuple[list[float], list[float], list[float], list[bool]] = ([], [], [], [])

@@ -56,6 +56,7 @@ __all__ = [
     "Schedule",
     "is_machine_cycle",
     "load_machine_cycle",
+    "plan_move",
 ]
 
 MAX_MOVES = 32
@@ -122,11 +123,16 @@ class MachineMove:
         return 1 if self.distance > 0.0 else -1
 
     def move(self, duration: float, axis: AxisModel) -> Move:
-        """The law planned over ``|distance|`` in ``duration`` s (t1 = t3 = t1_ratio T) on ``axis``
-        (the optimal law's shape depends on the axis)."""
-        law = get_law(self.profile, round_trip(axis))
-        ramp = self.t1_ratio * duration if law.has_ramp_times else None
-        return law.plan(abs(self.distance), duration, ramp, ramp)
+        """The law planned over ``|distance|`` in ``duration`` s on ``axis`` (:func:`plan_move`)."""
+        return plan_move(self.profile, self.distance, duration, self.t1_ratio, axis)
+
+
+def plan_move(profile: str, distance: float, duration: float, t1_ratio: float, axis: AxisModel) -> Move:
+    """``profile`` over ``|distance|`` in ``duration`` s, t1 = t3 = ``t1_ratio`` T for the ramp
+    laws, on ``axis`` (the optimal law's shape depends on it)."""
+    law = get_law(profile, round_trip(axis))
+    ramp = t1_ratio * duration if law.has_ramp_times else None
+    return law.plan(abs(distance), duration, ramp, ramp)
 
 
 @dataclass(frozen=True)

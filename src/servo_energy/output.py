@@ -151,6 +151,11 @@ def print_records(record: dict[str, Any]) -> None:
 
         print_schedule(record)
         return
+    if "runs" in record:
+        from .schedule_output import print_machine_runs
+
+        print_machine_runs(record)
+        return
     width = max(len(key) for key in record)
     for key, value in record.items():
         if key == "units":

@@ -224,7 +224,11 @@ def _drive(tables: Mapping[str, Mapping[str, Any]], where: str) -> tuple[tuple[s
     for table in _DRIVE_TABLES:
         for key, value in tables[table].items():
             field = f"{table}.{key}"
-            parameter = known.get(field)
+            parameter = known.get(field) if field != "dc_bus.external" else None
+            if field == "dc_bus.external":
+                raise PlantRecordError(
+                    where, field, value, "set by a machine's co-simulation, not in a record"
+                )
             if parameter is None:
                 legal = ", ".join(n.split(".", 1)[1] for n in known if n.startswith(table + "."))
                 raise PlantRecordError(where, field, value, f"unknown key; [{table}] takes {legal}")

@@ -40,6 +40,7 @@ __all__ = [
     "log_point",
     "log_summary",
     "open_recording",
+    "serve_until_stopped",
     "serve_viewer",
 ]
 
@@ -223,18 +224,21 @@ def default_blueprint_file() -> Path:
     return folder("viz") / "blueprint.py"
 
 
-def load_blueprint(path: Path | None = None) -> Callable[..., rrb.Blueprint]:
-    """The ``blueprint(points, varied)`` function of a blueprint file (default ``viz/blueprint.py``)."""
+def load_blueprint(
+    path: Path | None = None, function: str = "blueprint", arguments: str = "points, varied"
+) -> Callable[..., rrb.Blueprint]:
+    """The ``function`` (``blueprint(points, varied)``, or ``machine_blueprint(plans, axes)``) of a
+    blueprint file (default ``viz/blueprint.py``)."""
     path = path or default_blueprint_file()
-    spec = importlib.util.spec_from_file_location("servo_energy_viz_blueprint", path)
+    spec = importlib.util.spec_from_file_location(f"servo_energy_viz_{function}", path)
     if spec is None or spec.loader is None or not path.is_file():
         raise InputError("--viz", str(path), "is not a blueprint file")
     module: ModuleType = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    function: Any = getattr(module, "blueprint", None)
-    if not callable(function):
-        raise InputError("--viz", str(path), "defines no blueprint(points, varied) function")
-    return function  # type: ignore[no-any-return]
+    found: Any = getattr(module, function, None)
+    if not callable(found):
+        raise InputError("--viz", str(path), f"defines no {function}({arguments}) function")
+    return found  # type: ignore[no-any-return]
 
 
 class RerunStream:
@@ -285,10 +289,14 @@ class RerunStream:
 
     def serve(self) -> None:
         """Keep serving the viewer until Ctrl-C (or SIGTERM); then stop its server."""
-        if self.server is None:
-            return
-        try:
-            while self.server.poll() is None:
-                time.sleep(1.0)
-        finally:
-            stop_server(self.server)
+        if self.server is not None:
+            serve_until_stopped(self.server)
+
+
+def serve_until_stopped(server: subprocess.Popen[bytes]) -> None:
+    """Keep ``server`` (a served viewer) running until Ctrl-C (or SIGTERM); then stop it."""
+    try:
+        while server.poll() is None:
+            time.sleep(1.0)
+    finally:
+        stop_server(server)

@@ -1,4 +1,5 @@
-"""What ``servo-energy schedule`` reports: the three plans side by side, the savings, a capacitance sweep.
+"""What ``servo-energy schedule`` and ``run`` (of a machine cycle) report: the three plans side by
+side, the savings, a capacitance sweep; the co-simulated plans beside the bus closed form.
 
 Energies are J per cycle (the periodic steady state), powers W, times s, savings also in kWh per
 year at the cycle's duty (``duty`` h per year / ``period`` cycles per hour).
@@ -15,7 +16,7 @@ from .bus_cycle import BusCycle, bus_cycle, chopper_free_capacity
 from .machine_cycle import MachineCycle
 from .schedule import Plan, ScheduleResult
 
-__all__ = ["capacitance_sweep", "print_schedule", "schedule_record"]
+__all__ = ["capacitance_sweep", "print_machine_runs", "print_schedule", "schedule_record"]
 
 PLANS = ("programmed", "own_optimum", "scheduled")
 
@@ -115,3 +116,18 @@ def print_schedule(record: dict[str, Any]) -> None:
     )
     for row in record.get("capacitance_sweep", []):
         print("  " + ", ".join(f"{k} {v:.4g}" for k, v in row.items()))
+
+
+def print_machine_runs(record: dict[str, Any]) -> None:
+    """A human table of a co-simulated machine cycle: per plan, co-simulation beside the closed form."""
+    print(f"{record['cycle']}  on  {record['machine']}  (J per cycle, mean over the co-simulated cycles)")
+    print(
+        f"{'':<12}{'grid':>10}{'closed form':>13}{'dev %':>9}{'chopper':>10}{'closed form':>13}{'dev %':>9}"
+    )
+    for plan, run in record["runs"].items():
+        grid = f"{run['cosim_grid_J']:>10.2f}{run['closed_form_grid_J']:>13.2f}"
+        grid += f"{run['grid_deviation_percent']:>9.3f}"
+        chopper = f"{run['cosim_chopper_J']:>10.2f}{run['closed_form_chopper_J']:>13.2f}"
+        print(f"{plan:<12}{grid}{chopper}{run['chopper_deviation_percent']:>9.3f}")
+        residual = run["balance_residual"]
+        print(f"{'':<12}energy balance residual {residual:.2g} (relative), {run['cycles']} cycles")

@@ -243,6 +243,41 @@ class DcBus:
         """``i_rect = max(0, (V_s - V) / R_s)``, A."""
         return max(0.0, (self.supply_voltage - voltage) / self.supply_resistance)
 
+    def step(self, h: float, load: float, v0: float) -> tuple[float, float, float, float]:
+        """Advance the bus ``h`` s from ``v0`` with the inverters drawing ``load`` W; return
+        ``(V1, V_mid, grid power, chopper power)``, V and W.
+
+        The chopper first stays open; if the bus would rise above ``V_on`` its duty holds
+        ``V1 = V_on``, up to full conduction (then the bus rises with the chopper closed)."""
+        v1 = self._voltage(h, load, v0, 0.0)
+        g_chop = 0.0
+        if v1 > self.chopper_on:
+            v1 = self.chopper_on
+            vm = 0.5 * (v0 + v1)
+            g_chop = (self.rectifier_current(vm) - load / vm - self.capacitance / h * (v1 - v0)) / vm
+            if g_chop > 1.0 / self.chopper_resistance:
+                g_chop = 1.0 / self.chopper_resistance
+                v1 = self._voltage(h, load, v0, g_chop)
+        vm = 0.5 * (v0 + v1)
+        return v1, vm, self.supply_voltage * self.rectifier_current(vm), g_chop * vm * vm
+
+    def _voltage(self, h: float, load: float, v0: float, g_chop: float) -> float:
+        """Newton on ``C (V1 - V0)/h - i_rect(Vm) + P/Vm + g Vm = 0`` (monotone in V1), V."""
+        c_h = self.capacitance / h
+        v1 = v0
+        for _ in range(50):
+            vm = 0.5 * (v0 + v1)
+            i_rect = self.rectifier_current(vm)
+            residual = c_h * (v1 - v0) - i_rect + load / vm + g_chop * vm
+            slope = c_h + 0.5 * (
+                (1.0 / self.supply_resistance if i_rect > 0.0 else 0.0) - load / (vm * vm) + g_chop
+            )
+            delta = residual / slope
+            v1 -= delta
+            if abs(delta) <= 1e-13 * v0:
+                break
+        return v1
+
 
 @dataclass(frozen=True)
 class CascadeDrive:

@@ -23,7 +23,12 @@ to a fixed point when it depends on position), and the bus
 terms, which therefore close to rounding::
 
     int u i = Joule + d(L i^2/2) + conversion + d(J w^2/2) + friction + brake + potential + transmission
-    grid    = rectifier + chopper + inverters + int u i - brake generation + d(C V^2/2)
+    dc link = inverters + int u i - brake generation        (what the inverters take from the bus)
+    grid    = rectifier + chopper + dc link + d(C V^2/2)
+
+With an external DC link (``dc_bus.external = 1``) the bus is another FMU's (a DcBus,
+:mod:`servo_energy.drive.bus_system`): its voltage is an input held over the step, and the
+plant's own rectifier, capacitor and chopper are idle.
 
 ``conversion = int (Ke - Kt) w i`` is non-zero only for DC equivalents with Kt != Ke.
 """
@@ -75,6 +80,7 @@ class EnergyAccount:
     rectifier: float = 0.0  # rectifier / supply loss
     chopper: float = 0.0
     inverter: float = 0.0  # both inverters' losses
+    dc_link: float = 0.0  # what the inverters took from the bus
 
 
 @dataclass
@@ -92,6 +98,7 @@ class State:
     brake_power: float = 0.0  # W, generated, mean over the last step
     grid_power: float = 0.0  # W, mean over the last step
     chopper_power: float = 0.0  # W, mean over the last step
+    dc_link_power: float = 0.0  # W, what the inverters took from the bus, mean over the last step
     q_ref: float = 0.0  # load unit, the reference at the start of the step
     v_ref: float = 0.0  # load unit/s
     a_ref: float = 0.0  # load unit/s^2
@@ -121,6 +128,12 @@ class DrivetrainParameters:
         load_key, other = ("load.mass", "load.inertia") if linear else ("load.inertia", "load.mass")
         if self.get(other) != 0.0:
             raise InputError(other, self.get(other), f"not used with a {self.kind}: set {load_key}")
+        if self.get("dc_bus.external") not in (0.0, 1.0):
+            raise InputError(
+                "dc_bus.external",
+                self.get("dc_bus.external"),
+                "must be 0 (the plant's own bus) or 1 (an external DC link)",
+            )
         for name in ("load.unbalance", "load.unbalance_angle") if linear else ("load.incline",):
             if self.get(name) != 0.0:
                 scope = "a gear only (a rotary load)" if linear else "linear axes only (belt, screw, rack)"
@@ -226,6 +239,7 @@ class Drivetrain:
             chopper_resistance=get("dc_bus.chopper_resistance"),
         )
         self.substep = get("drive.substep")
+        self.external = get("dc_bus.external") == 1.0
         # the inner loops run once per sub-step: beyond these the discrete loops go unstable
         if self.drive.current_bandwidth * self.substep > 1.0:
             raise InputError(
@@ -266,6 +280,8 @@ class Drivetrain:
     @property
     def capacitor_energy(self) -> float:
         """``C V^2 / 2``, J."""
+        if self.external:
+            return 0.0
         return 0.5 * self.bus.capacitance * (self.state.bus_voltage * self.state.bus_voltage)
 
     def outputs(self) -> dict[str, float]:
@@ -299,6 +315,8 @@ class Drivetrain:
             "energy_inverter": e.inverter,
             "energy_rectifier": e.rectifier,
             "energy_capacitor": self.capacitor_energy,
+            "dc_link_power": s.dc_link_power,
+            "energy_dc_link": e.dc_link,
             "energy_balance_residual": e.electrical - dissipated - stored,
         }
 
@@ -313,12 +331,18 @@ class Drivetrain:
         self.energy = EnergyAccount(**snapshot["energy"])
 
     # -- dynamics ---------------------------------------------------------------------------
-    def start(self, q_ref: float, v_ref: float, a_ref: float) -> None:
-        """Take the references at the start time (the first step interpolates from them)."""
+    def start(self, q_ref: float, v_ref: float, a_ref: float, dc_link_voltage: float = 0.0) -> None:
+        """Take the references (and an external DC link's voltage, V) at the start time (the first
+        step interpolates from them)."""
+        if self.external:
+            self.state.bus_voltage = dc_link_voltage
         self.state.q_ref, self.state.v_ref, self.state.a_ref = q_ref, v_ref, a_ref
 
-    def step(self, step: float, q_ref: float, v_ref: float, a_ref: float) -> None:
-        """Advance ``step`` seconds towards the load references at the step's end.
+    def step(
+        self, step: float, q_ref: float, v_ref: float, a_ref: float, dc_link_voltage: float = 0.0
+    ) -> None:
+        """Advance ``step`` seconds towards the load references at the step's end (an external DC
+        link at ``dc_link_voltage`` V over the step).
 
         Fine interpolation, as drives do between position-loop samples: the speed
         command ramps from the previous reference speed to ``v_ref`` across the
@@ -354,7 +378,9 @@ class Drivetrain:
         load_acceleration_torque = jl * mean_acceleration / kr
         # energy over the step, J
         electrical = joule = conversion = friction = brake = potential = generated_sum = brake_joule_sum = 0.0
-        transmission_loss = inverter_loss = grid_sum = rectifier = chopper = 0.0
+        transmission_loss = inverter_loss = grid_sum = rectifier = chopper = dc_link = 0.0
+        if self.external:
+            s.bus_voltage = dc_link_voltage  # held over the step
         u = s.voltage
         for k in range(count):
             i0, w0 = current, speed
@@ -409,11 +435,13 @@ class Drivetrain:
             brake_joule_sum += h * brake_joule
             # shared DC bus
             load = inverter.dc_power(motor_ac) + inverter.dc_power(-generated)
-            v_mid, grid, chop = self._bus_step(h, load)
             inverter_loss += h * (load - motor_ac + generated)
-            grid_sum += h * grid
-            rectifier += h * (grid - v_mid * self.bus.rectifier_current(v_mid))
-            chopper += h * chop
+            dc_link += h * load
+            if not self.external:
+                s.bus_voltage, v_mid, grid, chop = self.bus.step(h, load, s.bus_voltage)
+                grid_sum += h * grid
+                rectifier += h * (grid - v_mid * self.bus.rectifier_current(v_mid))
+                chopper += h * chop
         s.current, s.speed, s.angle, s.voltage = current, speed, angle, u
         s.speed_integral, s.current_integral = speed_integral, current_integral
         e.electrical += electrical
@@ -431,6 +459,8 @@ class Drivetrain:
         e.chopper += chopper
         s.motor_power, s.brake_power = electrical / step, generated_sum / step
         s.grid_power, s.chopper_power = grid_sum / step, chopper / step
+        e.dc_link += dc_link
+        s.dc_link_power = dc_link / step
 
     def _solve_lossy(
         self,
@@ -499,41 +529,3 @@ class Drivetrain:
         sign = 1.0 if needed > 0.0 else -1.0
         i1, w1 = moving(sign)
         return i1, w1, sign * breakaway
-
-    def _bus_step(self, h: float, load: float) -> tuple[float, float, float]:
-        """Advance the bus voltage; return (V_mid, grid power, chopper power), V and W.
-
-        The chopper first stays open; if the bus would rise above ``V_on`` its duty holds
-        ``V1 = V_on``, up to full conduction (then the bus rises with the chopper closed)."""
-        s, bus = self.state, self.bus
-        v0 = s.bus_voltage
-        v1 = self._bus_voltage(h, load, v0, 0.0)
-        g_chop = 0.0
-        if v1 > bus.chopper_on:
-            v1 = bus.chopper_on
-            vm = 0.5 * (v0 + v1)
-            g_chop = (bus.rectifier_current(vm) - load / vm - bus.capacitance / h * (v1 - v0)) / vm
-            if g_chop > 1.0 / bus.chopper_resistance:
-                g_chop = 1.0 / bus.chopper_resistance
-                v1 = self._bus_voltage(h, load, v0, g_chop)
-        vm = 0.5 * (v0 + v1)
-        s.bus_voltage = v1
-        return vm, bus.supply_voltage * bus.rectifier_current(vm), g_chop * vm * vm
-
-    def _bus_voltage(self, h: float, load: float, v0: float, g_chop: float) -> float:
-        """Newton on ``C (V1 - V0)/h - i_rect(Vm) + P/Vm + g Vm = 0`` (monotone in V1), V."""
-        bus = self.bus
-        c_h = bus.capacitance / h
-        v1 = v0
-        for _ in range(50):
-            vm = 0.5 * (v0 + v1)
-            i_rect = bus.rectifier_current(vm)
-            residual = c_h * (v1 - v0) - i_rect + load / vm + g_chop * vm
-            slope = c_h + 0.5 * (
-                (1.0 / bus.supply_resistance if i_rect > 0.0 else 0.0) - load / (vm * vm) + g_chop
-            )
-            delta = residual / slope
-            v1 -= delta
-            if abs(delta) <= 1e-13 * v0:
-                break
-        return v1

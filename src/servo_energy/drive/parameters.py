@@ -122,6 +122,14 @@ PARAMETERS: tuple[Parameter, ...] = (
         "dc_bus.chopper_on", 600.0, "V", "brake chopper voltage: the PWM chopper holds the bus at or below it"
     ),
     Parameter("dc_bus.chopper_resistance", 50.0, "Ohm", "brake chopper resistor R_ch: at most V^2 / R_ch"),
+    Parameter(
+        "dc_bus.external",
+        0.0,
+        "1",
+        "1: an external DC link (a DcBus FMU's; dc_link_voltage in, dc_link_power out); 0: the plant's own",
+        "non_negative",
+        maximum=1.0,
+    ),
 )
 
 

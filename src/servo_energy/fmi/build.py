@@ -1,12 +1,13 @@
-"""Build the five FMUs, and rebuild any whose recorded content hash is stale.
+"""Build the FMUs, and rebuild any whose recorded content hash is stale.
 
-- **ServoPlant**, compiled C (:mod:`.c_plant`): needs nothing at run time.
-- **TrajectoryPlanner** and **EnergyMeter**, pythonfmu slaves from ``fmu_src/``:
+- **ServoPlant** and **DcBus**, compiled C (:mod:`.c_plant`): they need nothing at run time.
+- **TrajectoryPlanner**, **AxisSchedule** (a machine axis's moves) and **EnergyMeter**, pythonfmu
+  slaves from ``fmu_src/``:
   they carry servo_energy in their resources and need a Python 3 host with numpy
   (the meter: Python only).  pythonfmu 0.7 writes no InitialUnknowns, units or
   enumerations; :func:`~.model_description.complete` adds them.
 
-The planner and the plant declare load-coordinate units, so each is built twice:
+The planners and the plant declare load-coordinate units, so each is built twice:
 ``belt/`` (q in m, forces in N) and ``gear/`` (q in rad, torques in N m); each
 refuses the other kind.  Every FMU records the build hash (its sources and the
 package, with the version) in its modelDescription; :func:`ensure_fmus` rebuilds
@@ -27,7 +28,7 @@ from .. import __version__
 from ..atomic import write_zip
 from ..names import coordinate
 from ..shipped import folder
-from .c_plant import build_plant
+from .c_plant import COMPILED, build_compiled
 from .interfaces import INTERFACES
 from .model_description import BuildInfo, build_hash_of, complete
 from .slave import COORDINATE_FILE
@@ -53,9 +54,12 @@ class FmuBuild:
 BUILDS: tuple[FmuBuild, ...] = (
     FmuBuild("TrajectoryPlanner", "servo_trajectory_planner.py", "belt"),
     FmuBuild("ServoPlant", None, "belt"),
+    FmuBuild("AxisSchedule", "servo_axis_schedule.py", "belt"),
     FmuBuild("TrajectoryPlanner", "servo_trajectory_planner.py", "gear"),
     FmuBuild("ServoPlant", None, "gear"),
+    FmuBuild("AxisSchedule", "servo_axis_schedule.py", "gear"),
     FmuBuild("EnergyMeter", "servo_energy_meter.py", None),
+    FmuBuild("DcBus", None, None),
 )
 
 
@@ -92,8 +96,7 @@ def build_fmus(out: Path, source: Path | None = None, jobs: tuple[FmuBuild, ...]
         target = job.path(out)
         target.parent.mkdir(parents=True, exist_ok=True)
         if job.script is None:
-            assert job.kind is not None
-            build_plant(target, job.kind, source / "servo_plant", info)
+            build_compiled(target, COMPILED[job.model], job.kind, source / "servo_plant", info)
         else:
             _build_python(job, source, target, info)
         built.append(target)

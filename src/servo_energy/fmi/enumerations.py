@@ -2,7 +2,7 @@
 
 Strings are not settable in every FMI host (fmpy.ssp and OMSimulator never pass
 them on), and libcosim ignores FMI 2.0 Enumeration variables, so the motion law,
-the timing mode and the transmission kind are Integer variables of a declared
+the timing mode, the transmission kind and the bus's supply are Integer variables of a declared
 type (``TypeDefinitions``: min 1, max the item count, the items named in its
 description), item ``k`` numbered ``k + 1`` in the order below.  An SSP carries
 them as ``ssv:Integer``.
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from ..errors import InputError
 from ..names import PROFILES, TIMINGS, TRANSMISSION_KINDS
 
-__all__ = ["ENUMERATIONS", "MOTION_LAW", "TIMING", "TRANSMISSION_KIND", "Enumeration"]
+__all__ = ["ENUMERATIONS", "MOTION_LAW", "SUPPLY", "TIMING", "TRANSMISSION_KIND", "Enumeration"]
 
 
 @dataclass(frozen=True)
@@ -47,5 +47,8 @@ class Enumeration:
 TRANSMISSION_KIND = Enumeration("TransmissionKind", TRANSMISSION_KINDS, "belt: q in m; gear: q in rad")
 MOTION_LAW = Enumeration("MotionLaw", PROFILES, "the speed profile of each move")
 TIMING = Enumeration("Timing", TIMINGS, 'given, or minimum energy over "T", "t1" or "both"')
+SUPPLY = Enumeration(
+    "Supply", ("rectifier", "regenerative"), "the DC bus's supply: a diode rectifier or an active front end"
+)
 
-ENUMERATIONS: tuple[Enumeration, ...] = (TRANSMISSION_KIND, MOTION_LAW, TIMING)
+ENUMERATIONS: tuple[Enumeration, ...] = (TRANSMISSION_KIND, MOTION_LAW, TIMING, SUPPLY)

@@ -13,9 +13,21 @@ from dataclasses import dataclass
 from typing import Literal
 
 from ..drive.parameters import PARAMETERS
-from .enumerations import MOTION_LAW, TIMING, TRANSMISSION_KIND, Enumeration
+from .enumerations import MOTION_LAW, SUPPLY, TIMING, TRANSMISSION_KIND, Enumeration
 
-__all__ = ["INTERFACES", "METER", "METER_CHANNELS", "PLANNER", "PLANT", "Variable", "plant_parameters"]
+__all__ = [
+    "AXIS_SCHEDULE",
+    "BUS_PORTS",
+    "MAX_AXIS_MOVES",
+    "DC_BUS",
+    "INTERFACES",
+    "METER",
+    "METER_CHANNELS",
+    "PLANNER",
+    "PLANT",
+    "Variable",
+    "plant_parameters",
+]
 
 Kind = Literal["Real", "Integer", "Boolean", "Enumeration"]
 Causality = Literal["parameter", "input", "output"]
@@ -70,6 +82,15 @@ PLANT: tuple[Variable, ...] = (
     Variable("q_ref", "Real", "input", "reference position at the step's end", "q", 0.0),
     Variable("v_ref", "Real", "input", "reference velocity at the step's end", "q/s", 0.0),
     Variable("a_ref", "Real", "input", "reference acceleration at the step's end", "q/s2", 0.0),
+    Variable(
+        "dc_link_voltage",
+        "Real",
+        "input",
+        "the external DC link's voltage (dc_bus.external = 1), held over the step",
+        "V",
+        540.0,
+        minimum=0.0,
+    ),
     *_outputs(
         ("q", "q", "load position"),
         ("v", "q/s", "load velocity"),
@@ -96,6 +117,8 @@ PLANT: tuple[Variable, ...] = (
         ("energy_inverter", "J", "both inverters' losses"),
         ("energy_rectifier", "J", "grid/rectifier resistance loss"),
         ("energy_capacitor", "J", "DC-bus capacitor energy C V^2 / 2"),
+        ("dc_link_power", "W", "what the inverters take from the DC bus, mean over the last step"),
+        ("energy_dc_link", "J", "what the inverters took from the DC bus"),
         (
             "energy_balance_residual",
             "J",
@@ -129,7 +152,46 @@ PLANNER: tuple[Variable, ...] = (
     Variable("finished", "Boolean", "output", "true once every round trip is done"),
 )
 
-METER_CHANNELS = ("motor", "grid", "brake")
+MAX_AXIS_MOVES = 8
+"""Moves per axis and cycle the AxisSchedule FMU takes."""
+
+AXIS_SCHEDULE: tuple[Variable, ...] = (
+    Variable("period", "Real", "parameter", "the machine cycle's period", "s", 1.0, minimum=0.0),
+    Variable("cycles", "Integer", "parameter", "cycles to run", start=1, minimum=1),
+    Variable(
+        "moves",
+        "Integer",
+        "parameter",
+        "moves of this axis per cycle",
+        start=0,
+        minimum=0,
+        maximum=MAX_AXIS_MOVES,
+    ),
+    *(
+        variable
+        for k in range(1, MAX_AXIS_MOVES + 1)
+        for variable in (
+            choice(f"move{k}.profile", MOTION_LAW, "trapezoidal"),
+            Variable(
+                f"move{k}.start", "Real", "parameter", f"move {k}'s start in the cycle", "s", 0.0, minimum=0.0
+            ),
+            Variable(f"move{k}.T", "Real", "parameter", f"move {k}'s duration", "s", 1.0, minimum=0.0),
+            Variable(f"move{k}.distance", "Real", "parameter", f"move {k}'s signed displacement", "q", 0.0),
+            Variable(
+                f"move{k}.t1_ratio", "Real", "parameter", f"move {k}'s t1/T = t3/T", "1", 1.0 / 3.0, 0.0, 0.5
+            ),
+        )
+    ),
+    *plant_parameters(),
+    *_outputs(
+        ("q_ref", "q", "reference position"),
+        ("v_ref", "q/s", "reference velocity"),
+        ("a_ref", "q/s2", "reference acceleration"),
+    ),
+    Variable("finished", "Boolean", "output", "true once every cycle is done"),
+)
+
+METER_CHANNELS = ("motor", "grid", "brake", "chopper", "dc_link")
 """The EnergyMeter's channels: each integrates the plant output ``<channel>_power``."""
 
 METER: tuple[Variable, ...] = tuple(
@@ -145,8 +207,57 @@ METER: tuple[Variable, ...] = tuple(
     )
 )
 
+BUS_PORTS = 8
+"""The DcBus FMU's ports: the axes a machine may have on one bus (servo_energy.machine.MAX_AXES)."""
+
+
+def _bus_parameters() -> tuple[Variable, ...]:
+    known = {p.name: p for p in PARAMETERS}
+    names = ("capacitance", "supply_voltage", "supply_resistance", "chopper_on", "chopper_resistance")
+    return tuple(
+        Variable(p.name, "Real", "parameter", p.description, p.unit, p.default, minimum=0.0)
+        for p in (known[f"dc_bus.{name}"] for name in names)
+    )
+
+
+DC_BUS: tuple[Variable, ...] = (
+    choice("dc_bus.supply", SUPPLY, "rectifier"),
+    *_bus_parameters(),
+    Variable(
+        "dc_bus.supply_efficiency",
+        "Real",
+        "parameter",
+        "eta_s of a regenerative supply, both ways",
+        "1",
+        1.0,
+        0.0,
+        1.0,
+    ),
+    Variable("dc_bus.substep", "Real", "parameter", "the bus's integration step", "s", 5e-5, minimum=0.0),
+    *(
+        Variable(f"port{k}_power", "Real", "input", f"what axis {k}'s inverters take from the bus", "W", 0.0)
+        for k in range(1, BUS_PORTS + 1)
+    ),
+    *_outputs(
+        ("dc_link_voltage", "V", "the bus voltage"),
+        ("grid_power", "W", "power from the grid (negative: returned), mean over the last step"),
+        ("chopper_power", "W", "brake chopper power, mean over the last step"),
+        ("load_power", "W", "what the ports take from the bus, mean over the last step"),
+        ("energy_grid", "J", "energy from the grid (a regenerative supply: net of what it took back)"),
+        ("energy_returned", "J", "energy returned to the grid (a regenerative supply)"),
+        ("energy_supply", "J", "the rectifier's or the front end's loss"),
+        ("energy_chopper", "J", "energy burnt in the brake chopper"),
+        ("energy_load", "J", "what the ports took from the bus"),
+        ("energy_capacitor", "J", "capacitor energy C V^2 / 2"),
+        ("energy_stored", "J", "capacitor energy above the supply level, C (V^2 - V_s^2) / 2"),
+        ("energy_balance_residual", "J", "grid - supply - chopper - load - the capacitor's change"),
+    ),
+)
+
 INTERFACES: dict[str, tuple[Variable, ...]] = {
     "TrajectoryPlanner": PLANNER,
     "ServoPlant": PLANT,
     "EnergyMeter": METER,
+    "DcBus": DC_BUS,
+    "AxisSchedule": AXIS_SCHEDULE,
 }

@@ -38,6 +38,9 @@ __all__ = [
     "plant_values",
     "register",
     "set_state",
+    "setup_planner",
+    "start_references",
+    "step_references",
 ]
 
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "Enumeration": Integer}
@@ -142,6 +145,36 @@ def guard(slave: Any, call: str, action: Callable[..., None], *args: float) -> b
             slave.failure = f"{call}: {reason}"
     slave.log(f"{slave.instance_name}: {slave.failure}", Fmi2Status.error, "logStatusError")
     return False
+
+
+def setup_planner(slave: Any, variables: Iterable[Variable]) -> None:
+    """A planner slave's ``__init__``: its variables registered into ``slave.values``, the
+    transmission kind it was built for, no failure and no references planned yet."""
+    slave.values = {}
+    register(slave, variables, slave.values)
+    slave.values["transmission.kind"] = TRANSMISSION_KIND.value(built_kind(slave) or "belt")
+    slave.failure = None
+    slave.sampler = None
+
+
+def start_references(slave: Any, motion: Any) -> None:
+    """Sample ``motion`` (its ``at_times``) from now on; the references at t = 0 into ``slave.values``."""
+    from ..cycle import CycleSampler  # numpy: the planners only, never the meter
+
+    values = slave.values
+    values["q_ref"], values["v_ref"], values["a_ref"], values["finished"] = motion.at_time(0.0)
+    slave.sampler = CycleSampler(motion)
+
+
+def step_references(slave: Any, current_time: float, step_size: float) -> None:
+    """A planner's ``fmi2DoStep``: the references at the step's end into ``slave.values``."""
+    check_step(step_size)
+    if slave.sampler is None:
+        raise RuntimeError("fmi2DoStep before fmi2ExitInitializationMode")
+    q, v, a, finished = slave.sampler.sample(current_time + step_size, step_size)
+    check_finite(("q_ref", "v_ref", "a_ref"), (q, v, a))
+    values = slave.values
+    values["q_ref"], values["v_ref"], values["a_ref"], values["finished"] = q, v, a, finished
 
 
 def get_state(base: dict[str, Any], hidden: Any) -> dict[str, Any]:

@@ -1,0 +1,40 @@
+"""Machine cycles for the tests: the shipped gantry cycle at random durations, offsets and buses."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from servo_energy.machine import MachineBus
+from servo_energy.machine_cycle import MachineCycle, Schedule, load_machine_cycle
+from servo_energy.schedule import place, shortest_durations
+
+CYCLE = Path(__file__).resolve().parents[1] / "scenarios" / "gantry_pick_place.toml"
+
+
+def random_cycle(seed: int, capacitance: float, supply: str = "rectifier") -> tuple[MachineCycle, Schedule]:
+    """The shipped gantry cycle on a bus of ``capacitance`` F, with random durations and offsets."""
+    rng = np.random.default_rng(seed)
+    cycle = load_machine_cycle(CYCLE)
+    bus = cycle.machine.bus
+    machine = replace(
+        cycle.machine,
+        bus=MachineBus(
+            supply, replace(bus.bus, capacitance=capacitance), 0.95 if supply != "rectifier" else 1.0
+        ),
+    )
+    cycle = cycle.with_machine(machine)
+    shortest = shortest_durations(cycle)
+    for _ in range(100):
+        durations = np.array(
+            [
+                lo + rng.uniform(0.0, 0.5) * (m.bounds[1] - lo)
+                for lo, m in zip(shortest, cycle.moves, strict=True)
+            ]
+        )
+        starts, fits = place(cycle, durations, rng.uniform(0.0, 1.0, len(cycle.moves)))
+        if fits:
+            return cycle, Schedule(starts, durations)
+    raise AssertionError("no random schedule fits")

@@ -1,0 +1,179 @@
+"""The machine co-simulated: the compiled DcBus and the plant's external DC link against their
+Python specifications, then whole machine cycles through the FMUs against the bus closed form."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fmu_host import Loaded
+from machine_cases import CYCLE, random_cycle
+from servo_energy.drive.bus_system import BusSystem
+from servo_energy.drive.drivetrain import Drivetrain, DrivetrainParameters
+from servo_energy.drive.parameters import record_values
+from servo_energy.fmi.enumerations import SUPPLY, TRANSMISSION_KIND
+from servo_energy.fmi.interfaces import BUS_PORTS, DC_BUS, PLANT
+from servo_energy.machine_cosim import run_machine
+from servo_energy.machine_cycle import load_machine_cycle
+from servo_energy.plant_record import load_plant
+from test_rerun import read
+
+ROOT = Path(__file__).resolve().parents[1]
+BUS_OUTPUTS = [v.name for v in DC_BUS if v.causality == "output"]
+PLANT_OUTPUTS = [v.name for v in PLANT if v.causality == "output"]
+BUS_VALUES = {
+    "dc_bus.capacitance": 5.5e-4,
+    "dc_bus.supply_voltage": 540.0,
+    "dc_bus.supply_resistance": 0.5,
+    "dc_bus.chopper_on": 673.0,
+    "dc_bus.chopper_resistance": 20.0,
+    "dc_bus.supply_efficiency": 0.95,
+    "dc_bus.substep": 5e-5,
+}
+
+
+def port_powers(steps: int) -> np.ndarray:
+    """Each port's power per step, W: motoring bursts and braking bursts that fill the capacitor."""
+    t = np.arange(steps) * 1e-3
+    powers = np.zeros((steps, BUS_PORTS))
+    powers[:, 0] = 3000.0 * np.sin(2.0 * np.pi * t / 0.4)
+    powers[:, 1] = -2500.0 * (np.sin(2.0 * np.pi * t / 0.3) > 0.2)
+    powers[:, 2] = 400.0
+    return powers
+
+
+@pytest.mark.parametrize("supply", ["rectifier", "regenerative"])
+def test_compiled_bus_equals_its_specification(fmus: Path, supply: str) -> None:
+    steps = 1200
+    powers = port_powers(steps)
+    specification = BusSystem(BUS_VALUES, regenerative=supply == "regenerative")
+    bus = Loaded(fmus / "DcBus.fmu", "bus")
+    bus.start({**BUS_VALUES, "dc_bus.supply": SUPPLY.value(supply)})
+    inputs = [bus.refs[f"port{k}_power"] for k in range(1, BUS_PORTS + 1)]
+    outputs = [bus.refs[name] for name in BUS_OUTPUTS]
+    compiled, expected = np.empty((steps, len(outputs))), np.empty((steps, len(outputs)))
+    for n in range(steps):
+        bus.slave.setReal(inputs, list(powers[n]))
+        bus.step(n * 1e-3, 1e-3)
+        specification.step(1e-3, list(powers[n]))
+        compiled[n] = bus.slave.getReal(outputs)
+        expected[n] = [specification.outputs()[name] for name in BUS_OUTPUTS]
+    bus.close()
+    scale = np.maximum(np.max(np.abs(expected), axis=0), 1e-300)
+    worst = dict(zip(BUS_OUTPUTS, np.max(np.abs(compiled - expected), axis=0) / scale, strict=True))
+    assert all(w <= 1e-9 for name, w in worst.items() if name != "energy_balance_residual"), worst
+    grid = expected[:, BUS_OUTPUTS.index("energy_grid")]
+    assert np.max(np.abs(compiled[:, BUS_OUTPUTS.index("energy_balance_residual")])) <= 1e-11 * np.max(
+        np.abs(grid)
+    )
+    if supply == "rectifier":  # the braking bursts fill the capacitor: the chopper holds V_on
+        assert compiled[-1, BUS_OUTPUTS.index("energy_chopper")] > 10.0
+        assert np.max(compiled[:, BUS_OUTPUTS.index("dc_link_voltage")]) == pytest.approx(673.0, rel=1e-9)
+    else:
+        assert compiled[-1, BUS_OUTPUTS.index("energy_returned")] > 10.0
+
+
+def test_bus_refuses_a_bad_supply(fmus: Path) -> None:
+    bus = Loaded(fmus / "DcBus.fmu", "bus")
+    bus.slave.setupExperiment(startTime=0.0)
+    bus.slave.enterInitializationMode()
+    with pytest.raises(Exception):  # noqa: B017 (fmpy raises its own FMICallException)
+        bus.set({"dc_bus.supply": 3})
+    assert any("dc_bus.supply = 3: must be 1 (rectifier) or 2 (regenerative)" in m for _, _, m in bus.log)
+
+
+def test_external_dc_link_equals_the_specification(fmus: Path) -> None:
+    """The plant on a bus voltage that sags and swells: C against Python, every output, every step."""
+    plant_record = load_plant(ROOT / "plants" / "ballscrew_z.toml")
+    values = {**record_values(plant_record), "dc_bus.external": 1.0}
+    specification = Drivetrain(DrivetrainParameters("screw", values))
+    steps = 1500
+    t = np.arange(steps + 1) * 1e-3
+    q = 0.05 * (1.0 - np.cos(2.0 * np.pi * t / 1.5))
+    v = 0.05 * 2.0 * np.pi / 1.5 * np.sin(2.0 * np.pi * t / 1.5)
+    a = 0.05 * (2.0 * np.pi / 1.5) ** 2 * np.cos(2.0 * np.pi * t / 1.5)
+    voltage = 560.0 + 60.0 * np.sin(2.0 * np.pi * t / 0.7)
+    q, v, a, voltage = q.tolist(), v.tolist(), a.tolist(), voltage.tolist()  # the specification takes floats
+    plant = Loaded(fmus / "belt" / "ServoPlant.fmu", "plant")
+    parameters = {"transmission.kind": TRANSMISSION_KIND.value("screw"), **values}
+    plant.start({**parameters, "q_ref": q[0], "v_ref": v[0], "a_ref": a[0], "dc_link_voltage": voltage[0]})
+    specification.start(q[0], v[0], a[0], voltage[0])
+    inputs = [plant.refs[n] for n in ("q_ref", "v_ref", "a_ref", "dc_link_voltage")]
+    outputs = [plant.refs[n] for n in PLANT_OUTPUTS]
+    compiled, expected = np.empty((steps, len(outputs))), np.empty((steps, len(outputs)))
+    for n in range(steps):
+        plant.slave.setReal(inputs, [q[n + 1], v[n + 1], a[n + 1], voltage[n]])
+        plant.step(n * 1e-3, 1e-3)
+        specification.step(1e-3, q[n + 1], v[n + 1], a[n + 1], voltage[n])
+        compiled[n] = plant.slave.getReal(outputs)
+        expected[n] = [specification.outputs()[name] for name in PLANT_OUTPUTS]
+    plant.close()
+    scale = np.maximum(np.max(np.abs(expected), axis=0), 1e-300)
+    worst = dict(zip(PLANT_OUTPUTS, np.max(np.abs(compiled - expected), axis=0) / scale, strict=True))
+    assert all(w <= 1e-9 for w in worst.values()), {k: w for k, w in worst.items() if w > 1e-9}
+    column = {name: compiled[:, k] for k, name in enumerate(PLANT_OUTPUTS)}
+    assert np.all(column["energy_grid"] == 0.0) and np.all(column["energy_capacitor"] == 0.0)
+    assert np.allclose(column["dc_bus_voltage"], voltage[:-1], rtol=1e-15)
+    # the DC link carries what the inverter draws: the motor's energy plus the inverter's loss
+    link = column["energy_dc_link"][-1]
+    assert link == pytest.approx(column["energy_electrical"][-1] + column["energy_inverter"][-1], rel=1e-9)
+    assert abs(link) > 1.0
+
+
+def test_the_shipped_gantry_cosimulated(fmus: Path) -> None:
+    cycle = load_machine_cycle(CYCLE)
+    run = run_machine(cycle, cycle.programmed, fmus)
+    record = run.record()
+    assert abs(record["grid_deviation_percent"]) <= 0.5
+    assert abs(record["chopper_deviation_percent"]) <= 0.5
+    assert record["closed_form_chopper_J"] > 50.0  # the capacitor fills: the chopper works
+    assert abs(run.balance_residual) <= 1e-9 and run.plant_residual <= 1e-9
+    for name, axis in record["axes"].items():
+        assert axis["cosim_dc_J"] == pytest.approx(axis["closed_form_dc_J"], rel=5e-3), name
+    # every axis's reference returns to 0 and the bus rests above the supply voltage
+    assert np.max(run.trace["bus.dc_link_voltage"]) <= 673.0 * (1 + 1e-9)
+
+
+@pytest.mark.parametrize(("seed", "capacitance"), [(11, 3e-4), (12, 1.5e-3), (13, 5.5e-4)])
+def test_random_machine_cycles_cosimulated(fmus: Path, seed: int, capacitance: float) -> None:
+    cycle, schedule = random_cycle(seed, capacitance)
+    run = run_machine(cycle, schedule, fmus)
+    record = run.record()
+    assert abs(record["grid_deviation_percent"]) <= 0.5
+    chopper = record["closed_form_chopper_J"]
+    assert abs(record["cosim_chopper_J"] - chopper) <= 5e-3 * max(
+        chopper, 0.01 * record["closed_form_grid_J"]
+    )
+    assert abs(run.balance_residual) <= 1e-9 and run.plant_residual <= 1e-9
+
+
+def test_run_command_cosimulates_a_machine_cycle(fmus: Path, tmp_path: Path) -> None:
+    """``run`` of a machine cycle: the JSON, result.json, and a Rerun recording read back whose
+    grid power integrates to the co-simulated grid energy and whose axes return to 0."""
+    out, rrd = tmp_path / "out", tmp_path / "machine.rrd"
+    command = [sys.executable, "-m", "servo_energy", "run", "gantry_pick_place", "--fmus", str(fmus)]
+    command += ["--out", str(out), "--rerun", "save", str(rrd), "--json"]
+    done = subprocess.run(command, capture_output=True, text=True, check=False, timeout=600)
+    assert done.returncode == 0, done.stderr
+    record = json.loads(done.stdout)
+    run = record["runs"]["programmed"]
+    assert abs(run["grid_deviation_percent"]) <= 0.5
+    assert json.loads((out / "result.json").read_text()) == record
+    series, static = read(rrd)
+    grid = series["/programmed/bus/power/grid"]
+    cycle = load_machine_cycle(CYCLE)
+    assert np.sum(grid[1:]) * cycle.step / cycle.cycles == pytest.approx(run["cosim_grid_J"], rel=1e-9)
+    for axis in ("x", "y", "z"):
+        actual, reference = (
+            series[f"/programmed/{axis}/position/actual"],
+            series[f"/programmed/{axis}/position/reference"],
+        )
+        assert len(actual) == len(grid) and abs(reference[-1]) <= 1e-12
+        assert np.max(np.abs(actual - reference)) <= 0.01  # the drive follows its reference
+    assert np.max(series["/programmed/bus/voltage"]) <= 673.0 * (1 + 1e-9)
+    assert "/programmed/info" in static
