@@ -92,7 +92,9 @@ def test_the_ssp_is_readable_and_names_an_identifier(exported: Exported) -> None
     assert package.stat().st_mode & 0o777 == 0o666 & ~_umask()
     with zipfile.ZipFile(package) as archive:
         ssd = archive.read("SystemStructure.ssd").decode()
-        assert {"resources/planner.ssv", "resources/plant.ssv"} <= set(archive.namelist())
+        assert {"resources/planner.ssv", "resources/plant.ssv", "resources/belt_ServoPlant.fmu"} <= set(
+            archive.namelist()
+        )
     assert 'name="cartesian_trapezoidal_test_T"' in ssd and "Cartesian axis, trapezoidal, Test T" in ssd
     assert 'type="com.opensimulationplatform"' in ssd and 'type="org.openmodelica"' in ssd
     assert "ssc:String" not in ssd and "Enumeration" not in ssd
@@ -192,3 +194,64 @@ def test_every_fmu_passes_the_compliance_checker(
     assert clean_verdict(log), log[-2000:]
     if job.model != "TrajectoryPlanner":  # see docs/fmus.md: pythonfmu's exit with numpy loaded
         assert status == 0, (status, log[-2000:])
+
+
+MACHINE_COMPARED = (
+    "bus.energy_grid",
+    "bus.energy_chopper",
+    "bus_meter.grid_energy",
+    "z_plant.energy_dc_link",
+)
+
+
+@pytest.fixture(scope="session")
+def machine_exported(
+    fmus: Path, tmp_path_factory: pytest.TempPathFactory
+) -> tuple[Path, dict[str, float], float]:
+    """The shipped gantry cycle's SSP, our master's final values, and the closed-form grid energy (J)."""
+    from servo_energy.machine_cosim import run_machine
+    from servo_energy.machine_cycle import load_machine_cycle
+    from servo_energy.ssp import export_machine_ssp
+
+    folder = tmp_path_factory.mktemp("machine_ssp")
+    cycle = load_machine_cycle(ROOT / "scenarios" / "gantry_pick_place.toml")
+    ours = run_machine(cycle, cycle.programmed, fmus)
+    final = {name: float(ours.trace[name][-1]) for name in MACHINE_COMPARED}
+    package = export_machine_ssp(cycle, cycle.programmed, fmus, folder / "gantry_pick_place.ssp")
+    return package, final, ours.closed.grid * cycle.cycles
+
+
+def assert_machine_numbers(values: dict[str, float], ours: dict[str, float], closed_grid: float) -> None:
+    for name in MACHINE_COMPARED:
+        assert values[name] == pytest.approx(ours[name], rel=1e-3), name
+    assert values["bus.energy_grid"] == pytest.approx(closed_grid, rel=5e-3)
+    assert abs(values["bus.energy_balance_residual"]) <= 1e-9 * values["bus.energy_grid"]
+
+
+def test_the_machine_runs_unchanged_in_libcosim(
+    machine_exported: tuple[Path, dict[str, float], float],
+) -> None:
+    package, ours, closed = machine_exported
+    (result,) = in_host("libcosim", package)
+    assert result["ok"], result["error"]
+    assert_machine_numbers(result["values"], ours, closed)
+
+
+def test_the_machine_runs_in_fmpy_ssp(machine_exported: tuple[Path, dict[str, float], float]) -> None:
+    package, ours, closed = machine_exported
+    (result,) = in_host("fmpy", package)
+    assert result["ok"], result["error"]
+    assert_machine_numbers(result["values"], ours, closed)
+
+
+def test_the_machine_runs_unchanged_in_omsimulator(
+    machine_exported: tuple[Path, dict[str, float], float], omsimulator: Path, tmp_path: Path
+) -> None:
+    package, ours, closed = machine_exported
+    result = tmp_path / "gantry.csv"
+    done = run_omsimulator(omsimulator, package, result)
+    exit_abort = done.returncode == -signal.SIGABRT and "corrupted" in done.stderr  # as above
+    assert done.returncode == 0 or exit_abort, (done.stdout[-2000:], done.stderr[-2000:])
+    last_time, values = omsimulator_values(result, "gantry_pick_place")
+    assert last_time == pytest.approx(stop_time(str(package)))
+    assert_machine_numbers(values, ours, closed)

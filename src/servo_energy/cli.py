@@ -208,10 +208,24 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.set_defaults(run=_run)
 
-    ssp = commands.add_parser("export-ssp", help="the scenario's system as an SSP 1.0 package")
+    ssp = commands.add_parser(
+        "export-ssp", help="the scenario's system (one axis, or a whole machine) as an SSP 1.0 package"
+    )
     ssp.add_argument("scenario", type=Path, help="scenario file, or the name of a shipped one")
     ssp.add_argument("-o", "--output", type=Path, required=True, help="the .ssp file to write")
     ssp.add_argument("--point", type=int, default=0, help="which sweep point's parameters (default 0)")
+    ssp.add_argument(
+        "--schedule",
+        choices=("programmed", "scheduled"),
+        default="programmed",
+        help="a machine cycle: export its programmed schedule or the optimiser's",
+    )
+    ssp.add_argument(
+        "--schedules",
+        type=_count(MAX_SCHEDULES),
+        default=100_000,
+        help="a machine cycle with --schedule scheduled: schedules screened (default 100000)",
+    )
     ssp.add_argument("--fmus", type=Path, default=DEFAULT_FMUS, help="built FMUs (built here when missing)")
     ssp.add_argument("--json", action="store_true", help="print one JSON object")
     ssp.set_defaults(run=_export_ssp)
@@ -541,8 +555,17 @@ def _viewer(args: argparse.Namespace, scenario: Scenario) -> RerunStream | None:
 
 
 def _export_ssp(args: argparse.Namespace) -> dict[str, Any]:
-    from .ssp import export_ssp
+    from .ssp import export_machine_ssp, export_ssp
 
+    if _is_machine_cycle(args.scenario):
+        cycle = _machine_cycle(args.scenario)
+        schedule = cycle.programmed
+        if args.schedule == "scheduled":
+            from .schedule import optimise_schedule
+
+            schedule = optimise_schedule(cycle, args.schedules).scheduled.schedule
+        target = export_machine_ssp(cycle, schedule, _fmus(args.fmus, args.json), args.output)
+        return {"ssp": str(target), "scenario": cycle.name, "schedule": args.schedule, "cycles": cycle.cycles}
     scenario = _scenario(args.scenario)
     points = scenario.points()
     if not 0 <= args.point < len(points):

@@ -1,8 +1,10 @@
 """Export a scenario's system as an SSP 1.0 package that other masters run unchanged.
 
 The package holds the planner, the plant and the meter wired as in
-:func:`servo_energy.sweep.system`, with one sweep point's parameters, and is
-written for the masters users have, as each of them reads SSP:
+:func:`servo_energy.sweep.system`, with one sweep point's parameters; or a whole machine
+(every axis's AxisSchedule, ServoPlant and EnergyMeter, the DcBus, the bus meter) wired as in
+:func:`servo_energy.machine_cosim.machine_system`.  It is written for the masters users have,
+as each of them reads SSP:
 
 - the SSD ``name`` is an identifier (OMSimulator refuses others); the scenario's
   title is the System's ``description``;
@@ -20,16 +22,21 @@ written for the masters users have, as each of them reads SSP:
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING
 from xml.etree import ElementTree
 
 from .atomic import write_zip
-from .cosim import Component, Connection, Value
+from .cosim import Component, Connection, Master, Value
 from .scenario import Scenario, SweepPoint
 from .sweep import system
 from .xml_text import pretty
 
-__all__ = ["INSPECTED", "export_ssp", "identifier"]
+if TYPE_CHECKING:
+    from .machine_cycle import MachineCycle, Schedule
+
+__all__ = ["INSPECTED", "export_machine_ssp", "export_ssp", "identifier"]
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -50,6 +57,14 @@ INSPECTED = {
 }
 """Outputs exposed as connectors for inspection in the importing tool, by component."""
 
+MACHINE_INSPECTED = {
+    "bus": ("energy_grid", "energy_chopper", "energy_supply", "energy_load", "energy_balance_residual"),
+    "bus_meter": ("grid_energy", "chopper_energy"),
+    "plant": ("energy_dc_link", "energy_electrical"),
+    "meter": ("motor_energy", "dc_link_energy"),
+}
+"""A machine's inspected outputs: the bus's, and per axis ``<axis>_plant`` and ``<axis>_meter``."""
+
 
 def _tag(namespace: str, name: str) -> str:
     return f"{{{namespace}}}{name}"
@@ -64,43 +79,66 @@ def identifier(text: str) -> str:
 def export_ssp(scenario: Scenario, point: SweepPoint, fmus: Path, target: Path) -> Path:
     """Write the SSP of ``scenario`` at ``point`` to ``target`` (atomically); return it."""
     master, stop = system(scenario, point, fmus)
+    return _write(identifier(scenario.path.stem), scenario.name, master, stop, INSPECTED, target)
+
+
+def export_machine_ssp(cycle: MachineCycle, schedule: Schedule, fmus: Path, target: Path) -> Path:
+    """Write the SSP of the machine ``cycle`` at ``schedule`` (all its cycles) to ``target``."""
+    from .machine_cosim import machine_system
+
+    master, stop = machine_system(cycle, schedule, fmus)
+    inspected = {"bus": MACHINE_INSPECTED["bus"], "bus_meter": MACHINE_INSPECTED["bus_meter"]}
+    for axis in cycle.machine.axes:
+        inspected[f"{axis.name}_plant"] = MACHINE_INSPECTED["plant"]
+        inspected[f"{axis.name}_meter"] = MACHINE_INSPECTED["meter"]
+    return _write(identifier(cycle.path.stem), cycle.name, master, stop, inspected, target)
+
+
+def _write(
+    name: str, title: str, master: Master, stop: float, inspected: Mapping[str, tuple[str, ...]], target: Path
+) -> Path:
+    """The package: the SSD, one parameter set per component, each FMU once."""
     components, connections = master.components, master.connections
-    ssd = _system_structure(scenario, components, connections, master.step, stop)
+    ssd = _system_structure(name, title, components, connections, master.step, stop, inspected)
     entries = {"SystemStructure.ssd": pretty(ssd)}
     entries |= {f"resources/{c.name}.ssv": pretty(_parameter_set(c)) for c in components if c.parameters}
-    entries |= {f"resources/{c.fmu.name}": c.fmu.read_bytes() for c in components}
+    entries |= {f"resources/{_resource(c)}": c.fmu.read_bytes() for c in components}
     return write_zip(target, entries)
 
 
+def _resource(component: Component) -> str:
+    """The FMU's file in the package: named after its build (``belt``/``gear``) where it has one."""
+    build = component.fmu.parent.name
+    return f"{build}_{component.fmu.name}" if build in ("belt", "gear") else component.fmu.name
+
+
 def _system_structure(
-    scenario: Scenario,
+    name: str,
+    title: str,
     components: tuple[Component, ...],
     connections: tuple[Connection, ...],
     step: float,
     stop: float,
+    inspected: Mapping[str, tuple[str, ...]],
 ) -> ElementTree.Element:
-    root = ElementTree.Element(
-        _tag(SSD, "SystemStructureDescription"), version="1.0", name=identifier(scenario.path.stem)
-    )
-    system_element = ElementTree.SubElement(
-        root, _tag(SSD, "System"), name="servo_system", description=scenario.name
-    )
+    root = ElementTree.Element(_tag(SSD, "SystemStructureDescription"), version="1.0", name=name)
+    system_element = ElementTree.SubElement(root, _tag(SSD, "System"), name="servo_system", description=title)
     elements = ElementTree.SubElement(system_element, _tag(SSD, "Elements"))
     for component in components:
         element = ElementTree.SubElement(
             elements,
             _tag(SSD, "Component"),
             name=component.name,
-            source=f"resources/{component.fmu.name}",
+            source=f"resources/{_resource(component)}",
             type="application/x-fmu-sharedlibrary",
         )
         connectors = ElementTree.SubElement(element, _tag(SSD, "Connectors"))
         ports = [(c.output, "output", 0.0) for c in connections if c.source == component.name]
         ports += [(c.input, "input", 0.0) for c in connections if c.target == component.name]
-        ports += [(name, "output", 0.0) for name in INSPECTED.get(component.name, ())]
+        ports += [(name, "output", 0.0) for name in inspected.get(component.name, ())]
         ports += [(name, "parameter", value) for name, value in component.parameters.items()]
-        for name, (kind, value) in {name: (kind, value) for name, kind, value in ports}.items():
-            connector = ElementTree.SubElement(connectors, _tag(SSD, "Connector"), name=name, kind=kind)
+        for port, (kind, value) in {port: (kind, value) for port, kind, value in ports}.items():
+            connector = ElementTree.SubElement(connectors, _tag(SSD, "Connector"), name=port, kind=kind)
             ElementTree.SubElement(connector, _tag(SSC, _ssp_type(value)))
         if component.parameters:
             bindings = ElementTree.SubElement(element, _tag(SSD, "ParameterBindings"))
