@@ -131,6 +131,22 @@ def _add_move_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def _add_schedule_arguments(parser: argparse.ArgumentParser, plans: tuple[str, ...], verb: str) -> None:
+    """``--schedule`` (which of a machine cycle's plans) and ``--schedules`` (the optimiser's screen)."""
+    parser.add_argument(
+        "--schedule",
+        choices=plans,
+        default="programmed",
+        help=f"a machine cycle: {verb} its {', '.join(plans)} schedule (the optimiser's: scheduled)",
+    )
+    parser.add_argument(
+        "--schedules",
+        type=_count(MAX_SCHEDULES),
+        default=100_000,
+        help="a machine cycle's optimiser: schedules screened (default 100000)",
+    )
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="servo-energy",
@@ -193,18 +209,7 @@ def _parser() -> argparse.ArgumentParser:
         help="with --rerun serve: the address to listen on (default 127.0.0.1, this machine only)",
     )
     run.add_argument("--plot", type=Path, help="draw energy against the swept variable to this PNG")
-    run.add_argument(
-        "--schedule",
-        choices=("programmed", "scheduled", "both"),
-        default="programmed",
-        help="a machine cycle: co-simulate its programmed schedule, the optimiser's, or both",
-    )
-    run.add_argument(
-        "--schedules",
-        type=_count(MAX_SCHEDULES),
-        default=100_000,
-        help="a machine cycle with --schedule scheduled or both: schedules screened (default 100000)",
-    )
+    _add_schedule_arguments(run, ("programmed", "scheduled", "both"), "co-simulate")
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.set_defaults(run=_run)
 
@@ -214,18 +219,7 @@ def _parser() -> argparse.ArgumentParser:
     ssp.add_argument("scenario", type=Path, help="scenario file, or the name of a shipped one")
     ssp.add_argument("-o", "--output", type=Path, required=True, help="the .ssp file to write")
     ssp.add_argument("--point", type=int, default=0, help="which sweep point's parameters (default 0)")
-    ssp.add_argument(
-        "--schedule",
-        choices=("programmed", "scheduled"),
-        default="programmed",
-        help="a machine cycle: export its programmed schedule or the optimiser's",
-    )
-    ssp.add_argument(
-        "--schedules",
-        type=_count(MAX_SCHEDULES),
-        default=100_000,
-        help="a machine cycle with --schedule scheduled: schedules screened (default 100000)",
-    )
+    _add_schedule_arguments(ssp, ("programmed", "scheduled"), "export")
     ssp.add_argument("--fmus", type=Path, default=DEFAULT_FMUS, help="built FMUs (built here when missing)")
     ssp.add_argument("--json", action="store_true", help="print one JSON object")
     ssp.set_defaults(run=_export_ssp)
