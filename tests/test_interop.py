@@ -192,7 +192,7 @@ def test_every_fmu_passes_the_compliance_checker(
 ) -> None:
     log, status = run_checker(fmucheck, job.path(fmus), tmp_path, python=job.script is not None)
     assert clean_verdict(log), log[-2000:]
-    if job.model != "TrajectoryPlanner":  # see docs/fmus.md: pythonfmu's exit with numpy loaded
+    if job.model not in ("TrajectoryPlanner", "AxisSchedule"):  # docs/fmus.md: pythonfmu exits with numpy
         assert status == 0, (status, log[-2000:])
 
 

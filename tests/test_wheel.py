@@ -119,4 +119,12 @@ def test_every_command_runs_from_the_wheel_in_an_empty_folder(installed: Path, t
     exported = command(installed, tmp_path, "export-ssp", "bench_direct_test_T", "-o", "bench.ssp", "--json")
     assert exported.returncode == 0, exported.stderr
     assert zipfile.is_zipfile(tmp_path / "bench.ssp")
+    # a whole machine: the schedule optimiser and the co-simulation with the compiled DcBus
+    scheduled = command(installed, tmp_path, "schedule", "gantry_pick_place", "--schedules", "2000", "--json")
+    assert scheduled.returncode == 0, scheduled.stderr
+    plans = json.loads(scheduled.stdout)
+    assert plans["scheduled"]["grid_J"] <= plans["programmed"]["grid_J"]
+    machine = command(installed, tmp_path, "run", "gantry_pick_place", "--json")
+    assert machine.returncode == 0, machine.stderr
+    assert abs(json.loads(machine.stdout)["runs"]["programmed"]["grid_deviation_percent"]) < 0.5
     assert not (tmp_path / "build").exists()  # nothing written into the working folder unasked
