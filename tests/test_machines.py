@@ -37,7 +37,7 @@ from servo_energy.machine import MachineBus, MachineRecordError, load_machine
 from servo_energy.machine_cycle import MachineCycle, Schedule, load_machine_cycle
 from servo_energy.plant_record import load_plant
 from servo_energy.regeneration import BusModel, cycle_energy
-from servo_energy.schedule import optimise_schedule, place, screen, shortest_durations
+from servo_energy.schedule import optimise_schedule, place, screen, shortest_durations, within_rated_torque
 
 ROOT = Path(__file__).resolve().parents[1]
 GANTRY = ROOT / "plants" / "cartesian_gantry.toml"
@@ -181,6 +181,7 @@ def test_a_single_axis_machine_is_todays_single_axis(record: str, profile: str, 
     assert machine.chopper == pytest.approx(float(chopper), rel=1e-9, abs=1e-11)
     assert machine.axes[0].motor == pytest.approx(float(today.net), rel=1e-11)
     assert machine.axes[0].consumed == pytest.approx(float(today.consumed), rel=1e-11)
+    assert machine.axes[0].rms_torque == pytest.approx(float(today.rms_torque), rel=1e-11)
 
 
 def test_chopper_free_capacitance() -> None:
@@ -233,6 +234,31 @@ def test_the_optimiser_beats_brute_force(tmp_path: Path) -> None:
     assert result.scheduled.bus.grid <= brute + 1e-9
     assert result.scheduled.bus.grid <= result.programmed.bus.grid + 1e-9
     assert bool(cycle.feasible(result.scheduled.schedule))
+    assert within_rated_torque(cycle, result.scheduled.bus)
+
+
+def test_a_rated_torque_the_schedule_would_exceed_is_kept(tmp_path: Path) -> None:
+    """A Z motor rated just above the programmed cycle's RMS torque: the schedule found keeps it."""
+    cycle = small_cycle(tmp_path)
+    programmed = bus_cycle(cycle, cycle.programmed)
+    z = cycle.machine.index("z")
+    rated = programmed.axes[z].rms_torque * 1.0001
+    axes = list(cycle.machine.axes)
+    motor = replace(axes[z].plant.motor, rated_torque=rated)
+    axes[z] = replace(axes[z], plant=replace(axes[z].plant, motor=motor))
+    tight = cycle.with_machine(replace(cycle.machine, axes=tuple(axes)))
+    result = optimise_schedule(tight, 2048)
+    assert result.scheduled.bus.axes[z].rms_torque <= rated * (1 + 1e-12)
+    assert within_rated_torque(tight, result.scheduled.bus)
+    assert not within_rated_torque(
+        tight,
+        replace(
+            programmed,
+            axes=tuple(
+                replace(a, rms_torque=rated * 1.01) if k == z else a for k, a in enumerate(programmed.axes)
+            ),
+        ),
+    )
 
 
 def test_the_shipped_gantry() -> None:

@@ -104,25 +104,28 @@ class AxisTimeline:
         self.moves = tuple(sorted(moves, key=lambda m: m.start))
         first = self.moves[0].origin if self.moves else 0.0
         positions = [first] + [m.origin + m.direction * float(m.move.distance) for m in self.moves]
-        self.holds = np.array(
-            [
-                axis.resistance * (float(holding_torque(axis, q)) / axis.torque_constant) ** 2
-                for q in positions
-            ]
-        )
+        self.hold_torques = np.array([float(holding_torque(axis, q)) for q in positions])
+        self.holds = axis.resistance * (self.hold_torques / axis.torque_constant) ** 2
 
     def motor_power(self, t: FloatArray) -> FloatArray:
         """``p = e i`` at the times ``t`` in [0, period], W."""
+        return self._along(t, "power", self.holds)
+
+    def motor_torque(self, t: FloatArray) -> FloatArray:
+        """``tau`` at the times ``t`` in [0, period], N m (holding: ``Kr G(q) / eta``)."""
+        return self._along(t, "torque", self.hold_torques)
+
+    def _along(self, t: FloatArray, name: str, resting: FloatArray) -> FloatArray:
+        """``name`` of :class:`~servo_energy.piecewise.Forces` while moving, ``resting`` per rest."""
         ends = np.array([m.end for m in self.moves])
-        power: FloatArray = self.holds[np.searchsorted(ends, t, side="right")]
+        values: FloatArray = resting[np.searchsorted(ends, t, side="right")]
         for placed in self.moves:
             inside = (t >= placed.start) & (t < placed.end)
             if np.any(inside):
                 local = t[inside] - placed.start
-                power[inside] = torque_along(
-                    self.axis, placed.move, placed.direction, local, placed.origin
-                ).power
-        return power
+                forces = torque_along(self.axis, placed.move, placed.direction, local, placed.origin)
+                values[inside] = getattr(forces, name)
+        return values
 
     def dc_power(self, t: FloatArray) -> FloatArray:
         """What the inverter draws from the bus: ``p / eta`` motoring, ``eta p`` generating, W."""
@@ -229,13 +232,15 @@ class BusPower:
 
 @dataclass(frozen=True)
 class AxisEnergy:
-    """One axis over one cycle, J: its motor's net ``int p`` and consumed ``int max(p, 0)``, and the
-    DC energy ``int d`` its inverter takes from the bus."""
+    """One axis over one cycle, J: its motor's net ``int p`` and consumed ``int max(p, 0)``, the DC
+    energy ``int d`` its inverter takes from the bus, and its RMS torque over the cycle
+    ``sqrt(int tau^2 dt / period)``, N m (what its motor's rated torque bounds)."""
 
     name: str
     motor: float
     consumed: float
     dc: float
+    rms_torque: float = 0.0
 
     @property
     def inverter(self) -> float:
@@ -316,15 +321,15 @@ def _axis_energies(axes: Sequence[AxisTimeline], power: BusPower) -> tuple[AxisE
     t = (0.5 * (power.a + power.b))[:, None] + (0.5 * (power.b - power.a))[:, None] * _NODES[None, :]
     half = 0.5 * (power.b - power.a)
     out = []
+    period = float(power.b[-1])
     for axis in axes:
         p = axis.motor_power(t.ravel()).reshape(t.shape)
         d = np.where(p > 0.0, p / axis.efficiency, p * axis.efficiency)
         motor, dc = half * (p @ _INTEGRAL), half * (d @ _INTEGRAL)
-        out.append(
-            AxisEnergy(
-                axis.name, float(np.sum(motor)), float(np.sum(np.maximum(motor, 0.0))), float(np.sum(dc))
-            )
-        )
+        squared = float(np.sum(half * (axis.motor_torque(t.ravel()).reshape(t.shape) ** 2 @ _INTEGRAL)))
+        consumed = float(np.sum(np.maximum(motor, 0.0)))
+        rms = math.sqrt(squared / period)
+        out.append(AxisEnergy(axis.name, float(np.sum(motor)), consumed, float(np.sum(dc)), rms))
     return tuple(out)
 
 

@@ -37,7 +37,7 @@ from .energy import Peaks, motor_peaks
 from .errors import InputError
 from .machine_cycle import MachineCycle, Schedule
 
-__all__ = ["MAX_SCHEDULES", "Plan", "ScheduleResult", "optimise_schedule", "screen"]
+__all__ = ["MAX_SCHEDULES", "Plan", "ScheduleResult", "optimise_schedule", "screen", "within_rated_torque"]
 
 MAX_SCHEDULES = 10_000_000
 """Screened schedules at most."""
@@ -163,6 +163,15 @@ def _move_cost(duration: float, cycle: MachineCycle, k: int, origin: float) -> f
     hold = float(timeline.holds[-1]) / spec.inverter_efficiency
     moving = float(bus_power([timeline], duration).cumulative(np.array([duration]))[0])
     return moving - hold * duration
+
+
+def within_rated_torque(cycle: MachineCycle, bus: BusCycle) -> bool:
+    """Whether every axis's RMS torque over the cycle keeps its motor's rated torque (where given)."""
+    rated = [spec.plant.motor.rated_torque for spec in cycle.machine.axes]
+    return all(
+        limit is None or axis.rms_torque <= limit * (1.0 + 1e-12)
+        for axis, limit in zip(bus.axes, rated, strict=True)
+    )
 
 
 def fitted(cycle: MachineCycle, shortest: FloatArray, durations: FloatArray) -> FloatArray:
@@ -370,6 +379,8 @@ def optimise_schedule(cycle: MachineCycle, max_schedules: int = 1_000_000) -> Sc
             return math.inf, None
         evaluations += 1
         plan = Plan(Schedule(starts, durations), bus_cycle(cycle, Schedule(starts, durations)))
+        if not within_rated_torque(cycle, plan.bus):
+            return math.inf, None
         return plan.bus.objective(cycle.objective), plan
 
     starting_points = [*fractions[:REFINED], np.zeros(len(cycle.moves))]  # and the own optimum's

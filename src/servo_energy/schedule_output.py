@@ -29,16 +29,30 @@ def _bus_record(bus: BusCycle) -> dict[str, Any]:
         "stored_at_start_J": bus.stored,
         "peak_grid_W": bus.peak_grid_power,
         "peak_chopper_W": bus.peak_chopper_power,
-        "axes": {a.name: {"motor_J": a.motor, "consumed_J": a.consumed, "dc_J": a.dc} for a in bus.axes},
+        "axes": {
+            a.name: {
+                "motor_J": a.motor,
+                "consumed_J": a.consumed,
+                "dc_J": a.dc,
+                "rms_torque_Nm": a.rms_torque,
+            }
+            for a in bus.axes
+        },
     }
 
 
 def _plan_record(cycle: MachineCycle, plan: Plan) -> dict[str, Any]:
+    from .schedule import within_rated_torque
+
     moves = {
         move.name: {"start_s": float(plan.schedule.starts[k]), "T_s": float(plan.schedule.durations[k])}
         for k, move in enumerate(cycle.moves)
     }
-    return {**_bus_record(plan.bus), "moves": moves}
+    return {
+        **_bus_record(plan.bus),
+        "within_rated_torque": within_rated_torque(cycle, plan.bus),
+        "moves": moves,
+    }
 
 
 def schedule_record(result: ScheduleResult) -> dict[str, Any]:
