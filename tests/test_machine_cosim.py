@@ -43,17 +43,22 @@ def port_powers(steps: int) -> np.ndarray:
     powers = np.zeros((steps, BUS_PORTS))
     powers[:, 0] = 3000.0 * np.sin(2.0 * np.pi * t / 0.4)
     powers[:, 1] = -2500.0 * (np.sin(2.0 * np.pi * t / 0.3) > 0.2)
-    powers[:, 2] = 400.0
+    powers[:, BUS_PORTS - 1] = 400.0  # the last port counts too
     return powers
 
 
-@pytest.mark.parametrize("supply", ["rectifier", "regenerative"])
-def test_compiled_bus_equals_its_specification(fmus: Path, supply: str) -> None:
+@pytest.mark.parametrize(
+    ("supply", "chopper_resistance"), [("rectifier", 20.0), ("rectifier", 500.0), ("regenerative", 20.0)]
+)
+def test_compiled_bus_equals_its_specification(fmus: Path, supply: str, chopper_resistance: float) -> None:
+    """Every output at every step; with a 500 ohm resistor the chopper saturates (at most
+    V^2 / R_ch, 906 W at 673 V, against 2.5 kW of braking) and the bus rises above V_on."""
     steps = 1200
     powers = port_powers(steps)
-    specification = BusSystem(BUS_VALUES, regenerative=supply == "regenerative")
+    values = {**BUS_VALUES, "dc_bus.chopper_resistance": chopper_resistance}
+    specification = BusSystem(values, regenerative=supply == "regenerative")
     bus = Loaded(fmus / "DcBus.fmu", "bus")
-    bus.start({**BUS_VALUES, "dc_bus.supply": SUPPLY.value(supply)})
+    bus.start({**values, "dc_bus.supply": SUPPLY.value(supply)})
     inputs = [bus.refs[f"port{k}_power"] for k in range(1, BUS_PORTS + 1)]
     outputs = [bus.refs[name] for name in BUS_OUTPUTS]
     compiled, expected = np.empty((steps, len(outputs))), np.empty((steps, len(outputs)))
@@ -71,9 +76,16 @@ def test_compiled_bus_equals_its_specification(fmus: Path, supply: str) -> None:
     assert np.max(np.abs(compiled[:, BUS_OUTPUTS.index("energy_balance_residual")])) <= 1e-11 * np.max(
         np.abs(grid)
     )
+    voltage = compiled[:, BUS_OUTPUTS.index("dc_link_voltage")]
     if supply == "rectifier":  # the braking bursts fill the capacitor: the chopper holds V_on
         assert compiled[-1, BUS_OUTPUTS.index("energy_chopper")] > 10.0
-        assert np.max(compiled[:, BUS_OUTPUTS.index("dc_link_voltage")]) == pytest.approx(673.0, rel=1e-9)
+        if chopper_resistance == 20.0:
+            assert np.max(voltage) == pytest.approx(673.0, rel=1e-9)
+        else:  # saturated: the chopper burns at most V^2 / R_ch, and the bus rises above V_on
+            chopper = compiled[:, BUS_OUTPUTS.index("chopper_power")]
+            assert np.max(voltage) > 680.0
+            highest = np.maximum(voltage, np.concatenate([[540.0], voltage[:-1]]))  # over each step
+            assert np.all(chopper <= highest**2 / chopper_resistance * (1 + 1e-9))
     else:
         assert compiled[-1, BUS_OUTPUTS.index("energy_returned")] > 10.0
 
@@ -90,7 +102,8 @@ def test_bus_refuses_a_bad_supply(fmus: Path) -> None:
 def test_external_dc_link_equals_the_specification(fmus: Path) -> None:
     """The plant on a bus voltage that sags and swells: C against Python, every output, every step."""
     plant_record = load_plant(ROOT / "plants" / "ballscrew_z.toml")
-    values = {**record_values(plant_record), "dc_bus.external": 1.0}
+    # a low speed limit: the drive clips its speed command both ways
+    values = {**record_values(plant_record), "dc_bus.external": 1.0, "motor.max_speed": 100.0}
     specification = Drivetrain(DrivetrainParameters("screw", values))
     steps = 1500
     t = np.arange(steps + 1) * 1e-3
@@ -123,6 +136,8 @@ def test_external_dc_link_equals_the_specification(fmus: Path) -> None:
     link = column["energy_dc_link"][-1]
     assert link == pytest.approx(column["energy_electrical"][-1] + column["energy_inverter"][-1], rel=1e-9)
     assert abs(link) > 1.0
+    speed = column["motor_speed"]
+    assert np.max(speed) > 95.0 and np.min(speed) < -95.0  # the limit binds in both directions
 
 
 def test_the_shipped_gantry_cosimulated(fmus: Path) -> None:

@@ -211,6 +211,18 @@ def small_cycle(tmp_path: Path) -> MachineCycle:
     return load_machine_cycle(path)
 
 
+@pytest.mark.parametrize("objective", ["chopper", "peak"])
+def test_the_other_objectives(tmp_path: Path, objective: str) -> None:
+    """Minimising the chopper energy or the peak grid power: never worse than the program; a peak's
+    saving is in W, with no energy per year."""
+    cycle = replace(small_cycle(tmp_path), objective=objective)
+    result = optimise_schedule(cycle, 2048)
+    assert result.scheduled.bus.objective(objective) <= result.programmed.bus.objective(objective) + 1e-9
+    saving = result.saving(result.programmed)
+    assert saving["unit"] == ("W" if objective == "peak" else "J per cycle")
+    assert ("kWh_per_year" in saving) == (objective != "peak")
+
+
 def test_the_screen_agrees_with_the_exact_closed_form(tmp_path: Path) -> None:
     cycle = small_cycle(tmp_path)
     durations = cycle.programmed.durations

@@ -169,6 +169,8 @@ CARTESIAN = {
         ({"transmission.efficiency": 1.5}, "transmission.efficiency = 1.5 1: must be <= 1"),
         ({"drive.substep": 1e-2}, "drive.current_bandwidth = 3000 rad/s: too high for drive.substep"),
         ({"load.inertia": 0.5}, "load.inertia = 0.5 kg.m2: not used with a linear axis"),
+        ({"motor.resistance": 0.0}, "motor.resistance = 0 Ohm: must be > 0"),
+        ({"dc_bus.external": 0.5}, "dc_bus.external = 0.5 1: must be 0 (the plant's own bus) or 1"),
     ],
 )
 def test_invalid_parameters_return_fmi2error_with_a_logged_reason(

@@ -88,17 +88,22 @@ class ScheduleResult:
     evaluations: int
     fractions: FloatArray
 
-    def saving(self, baseline: Plan) -> dict[str, float]:
-        """The scheduled plan's saving against ``baseline``: J per cycle, % and kWh per year."""
+    def saving(self, baseline: Plan) -> dict[str, float | str]:
+        """The scheduled plan's saving against ``baseline`` in the objective's unit (J per cycle, or W
+        of peak grid power) and in %; for an energy, also in kWh per year at the cycle's duty."""
         objective = self.cycle.objective
         before, after = baseline.bus.objective(objective), self.scheduled.bus.objective(objective)
-        cycles_per_year = self.cycle.duty_hours * 3600.0 / self.cycle.period
         saved = before - after
-        return {
+        record: dict[str, float | str] = {
+            "of": objective,
+            "unit": "W" if objective == "peak" else "J per cycle",
             "per_cycle": saved,
             "percent": 100.0 * saved / before if before else 0.0,
-            "kWh_per_year": saved * cycles_per_year / 3.6e6 if objective != "peak" else math.nan,
         }
+        if objective != "peak":
+            cycles_per_year = self.cycle.duty_hours * 3600.0 / self.cycle.period
+            record["kWh_per_year"] = saved * cycles_per_year / 3.6e6
+        return record
 
 
 def shortest_durations(cycle: MachineCycle) -> FloatArray:

@@ -115,8 +115,9 @@ def print_schedule(record: dict[str, Any]) -> None:
         print(f"{name:<14}{energies}{axes}")
     for baseline in ("programmed", "own_optimum"):
         s = record[f"saving_against_{baseline}"]
-        per_year = "" if math.isnan(s["kWh_per_year"]) else f", {s['kWh_per_year']:.1f} kWh per year"
-        print(f"saving against {baseline}: {s['per_cycle']:.2f} per cycle ({s['percent']:.1f} %){per_year}")
+        per_year = f", {s['kWh_per_year']:.1f} kWh per year" if "kWh_per_year" in s else ""
+        amount = f"{s['per_cycle']:.2f} {s['unit']} of {s['of']} ({s['percent']:.1f} %)"
+        print(f"saving against {baseline}: {amount}{per_year}")
     print("move            programmed (start, T)   scheduled (start, T)")
     for move, scheduled in record["scheduled"]["moves"].items():
         programmed = record["programmed"]["moves"][move]
