@@ -6,7 +6,8 @@ The shipped gantry cycle (scenarios/gantry_pick_place.toml: X, Y, Z, eight moves
 side in one run:
 
 - the screen: ``SCHEDULES`` schedules of the programmed durations on the cell grid, per second;
-- the exact bus closed form (:func:`servo_energy.bus_cycle.bus_cycle`), schedules per second;
+- the exact bus closed form, one schedule at a time (:func:`servo_energy.bus_cycle.bus_cycle`) and
+  vectorised over many (:func:`servo_energy.bus_batch.bus_cycles`), schedules per second;
 - the optimiser (``optimise_schedule``): screen and refinement, s, and what it found;
 - the three-axis co-simulation through the FMUs (3 AxisSchedule, 3 ServoPlant, DcBus, 4 meters),
   its real-time factor, beside the closed form of the same cycles.
@@ -23,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from servo_energy.bus_batch import bus_cycles
 from servo_energy.bus_cycle import bus_cycle
 from servo_energy.fmi.build import build_fmus
 from servo_energy.machine_cosim import run_machine
@@ -46,6 +48,11 @@ def main() -> None:
     for row in starts[fits]:
         bus_cycle(CYCLE, Schedule(row, durations))
     exact_rate = int(np.sum(fits)) / (time.perf_counter() - start)
+    many, many_fits = place(CYCLE, durations, rng.uniform(0.0, 1.0, (500, len(CYCLE.moves))))
+    bus_cycles(CYCLE, many[many_fits][:5], durations)  # warm up
+    start = time.perf_counter()
+    bus_cycles(CYCLE, many[many_fits], durations)
+    batch_rate = int(np.sum(many_fits)) / (time.perf_counter() - start)
     start = time.perf_counter()
     result = optimise_schedule(CYCLE, count)
     optimiser_seconds = time.perf_counter() - start
@@ -71,6 +78,10 @@ def main() -> None:
     print(
         f"| exact bus closed form, one schedule | {exact_rate:.0f} schedules/s "
         f"({1e3 / exact_rate:.1f} ms each) |"
+    )
+    print(
+        f"| exact bus closed form, vectorised over {int(np.sum(many_fits))} schedules | "
+        f"{batch_rate:.0f} schedules/s ({batch_rate / exact_rate:.1f}x one by one) |"
     )
     print(
         f"| optimiser on the gantry ({count} screened) | {optimiser_seconds:.1f} s: "

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from machine_cases import CYCLE, random_cycle
+from servo_energy.bus_batch import bus_cycles
 from servo_energy.bus_cycle import (
     AxisTimeline,
     PlacedMove,
@@ -123,6 +124,29 @@ def test_bus_closed_form_equals_a_fine_simulation(seed: int, capacitance: float)
     if capacitance < 1e-3:  # these small capacitors both fill and empty within the cycle
         assert np.any(levels >= capacity * (1 - 1e-12)) and np.any(levels <= 1e-12 * capacity)
         assert exact.chopper > 1.0
+
+
+@pytest.mark.parametrize(
+    ("seed", "capacitance", "supply"),
+    [(1, 2e-4, "rectifier"), (3, 1e-3, "rectifier"), (7, 5.5e-4, "regenerative")],
+)
+def test_the_vectorised_closed_form_equals_it_schedule_by_schedule(
+    seed: int, capacitance: float, supply: str
+) -> None:
+    """Many schedules at once (bus_batch): every energy, peak and axis figure as one by one."""
+    cycle, schedule = random_cycle(seed, capacitance, supply)
+    rng = np.random.default_rng(seed)
+    starts, fits = place(cycle, schedule.durations, rng.uniform(0.0, 1.0, (12, len(cycle.moves))))
+    batch = bus_cycles(cycle, starts[fits], schedule.durations)
+    for row, starts_row in enumerate(starts[fits]):
+        single = bus_cycle(cycle, Schedule(starts_row, schedule.durations))
+        scale = single.grid
+        for name in ("grid", "chopper", "load", "stored", "peak_grid_power", "peak_chopper_power"):
+            reference = getattr(single, name)
+            assert getattr(batch, name)[row] == pytest.approx(reference, rel=1e-10, abs=1e-12 * scale), name
+        for name in ("motor", "consumed", "dc", "rms_torque"):
+            expected = [getattr(axis, name) for axis in single.axes]
+            assert getattr(batch, name)[row] == pytest.approx(expected, rel=1e-10), name
 
 
 def test_regenerative_supply_equals_a_fine_simulation() -> None:
