@@ -46,8 +46,8 @@ BUS_KEYS = ("capacitance", "supply_voltage", "supply_resistance", "chopper_on", 
 
 
 def fine_simulation(
-    axes: list[AxisTimeline], period: float, bus: MachineBus, step: float = 1e-5
-) -> tuple[float, float, float]:
+    axes: list[AxisTimeline], period: float, bus: MachineBus, step: float = 1e-5, events: list | None = None
+) -> tuple[float, float, float]:  # type: ignore[type-arg]
     """``(grid, chopper, peak grid power)`` per cycle in the steady state, integrated numerically
     (3-point Gauss-Legendre on each interval)."""
     edges = np.unique(
@@ -89,22 +89,32 @@ def fine_simulation(
         )
     capacity, stored = bus.storable_energy, 0.0
     previous = -1.0
+    lows, widths = middle - half, 2.0 * half
     for _ in range(64):
         start, grid, chopper, peak = stored, 0.0, 0.0, 0.0
-        for energy, p in zip(energies.tolist(), peak_candidates.tolist(), strict=True):
+        found: list[tuple[float, float]] = []  # (time, level) where it empties or fills, interpolated
+        for energy, p, low, width in zip(
+            energies.tolist(), peak_candidates.tolist(), lows, widths, strict=True
+        ):
             if energy > 0.0:
                 supplied = max(energy - stored, 0.0)
+                if 0.0 < stored < energy:
+                    found.append((low + width * stored / energy, 0.0))
                 stored = max(stored - energy, 0.0)
                 grid += supplied
                 if supplied > 0.0:
                     peak = max(peak, p)
             else:
                 burnt = max(stored - energy - capacity, 0.0)
+                if stored < capacity < stored - energy:
+                    found.append((low + width * (capacity - stored) / -energy, capacity))
                 stored = min(stored - energy, capacity)
                 chopper += burnt
         if abs(stored - start) <= 1e-12 * capacity and previous >= 0.0:
             break
         previous = start
+    if events is not None:
+        events.extend(found)
     return grid, chopper, peak
 
 
@@ -115,7 +125,10 @@ def fine_simulation(
 def test_bus_closed_form_equals_a_fine_simulation(seed: int, capacitance: float) -> None:
     cycle, schedule = random_cycle(seed, capacitance)
     exact = bus_cycle(cycle, schedule)
-    grid, chopper, peak = fine_simulation(timelines(cycle, schedule), cycle.period, cycle.machine.bus)
+    events: list[tuple[float, float]] = []
+    grid, chopper, peak = fine_simulation(
+        timelines(cycle, schedule), cycle.period, cycle.machine.bus, events=events
+    )
     assert exact.grid == pytest.approx(grid, rel=1e-9)
     assert exact.chopper == pytest.approx(chopper, rel=1e-9, abs=1e-9 * grid)
     assert exact.peak_grid_power == pytest.approx(peak, rel=1e-3)  # the simulation's peak is sampled
@@ -124,6 +137,12 @@ def test_bus_closed_form_equals_a_fine_simulation(seed: int, capacitance: float)
     if capacitance < 1e-3:  # these small capacitors both fill and empty within the cycle
         assert np.any(levels >= capacity * (1 - 1e-12)) and np.any(levels <= 1e-12 * capacity)
         assert exact.chopper > 1.0
+    # the instants it empties and fills: the closed form's roots, the simulation's interpolated steps
+    found = [(t, level) for t, level in exact.levels.tolist() if level in (0.0, capacity)]
+    for time, level in events:
+        nearest = min(found, key=lambda event: abs(event[0] - time) + (event[1] != level))
+        assert nearest[1] == level and nearest[0] == pytest.approx(time, abs=2e-6)
+    assert len(events) > 0 or capacitance > 1e-3
 
 
 @pytest.mark.parametrize(
@@ -155,6 +174,7 @@ def test_regenerative_supply_equals_a_fine_simulation() -> None:
     grid, _, peak = fine_simulation(timelines(cycle, schedule), cycle.period, cycle.machine.bus)
     assert exact.grid == pytest.approx(grid, rel=1e-9)
     assert exact.chopper == 0.0 and exact.returned > 1.0
+    assert np.all(exact.levels[:, 1] == 0.0) and exact.stored == 0.0
     assert exact.peak_grid_power == pytest.approx(peak, rel=1e-3)
 
 

@@ -263,7 +263,9 @@ class BusCycle:
     peak_grid_power : float   largest grid power, W
     peak_chopper_power : float  largest chopper power, W
     axes : tuple              each axis's :class:`AxisEnergy`
-    levels : FloatArray       (time s, stored J) at every piece's end in the last cycle
+    levels : FloatArray       (time s, stored J) at every piece's end and every instant the
+                              capacitor empties or fills, in the last cycle (0 behind a
+                              regenerative supply)
     cycles : int              cycles the means are over (1 in the steady state)
     """
 
@@ -427,16 +429,19 @@ class _Pass:
 def _scan(
     power: BusPower, pieces: list[_Piece], capacity: float, stored: float
 ) -> tuple[_Pass, float, list[tuple[float, float]]]:
-    """One cycle of the capacitor from ``stored`` J: the energies, the peaks, the level after each piece."""
+    """One cycle of the capacitor from ``stored`` J: the energies, the peaks, and the level after
+    each piece and at each instant it empties (0) or fills (``capacity``), in time order."""
     result, levels = _Pass(), []
     for piece in pieces:
         c = _trim(power.coefficients[piece.segment], power.scale)
-        half = 0.5 * (power.b[piece.segment] - power.a[piece.segment])
+        a, half = power.a[piece.segment], 0.5 * (power.b[piece.segment] - power.a[piece.segment])
         if piece.energy > 0.0:
             if stored >= piece.energy:
                 stored -= piece.energy
             else:
                 x = _crossing(c, half, piece.x0, piece.x1, stored) if stored > 0.0 else piece.x0
+                if stored > 0.0:
+                    levels.append((float(a + half * (x + 1.0)), 0.0))  # it empties here
                 result.grid += piece.energy - stored
                 result.peak_grid = max(result.peak_grid, _largest(c, x, piece.x1))
                 stored = 0.0
@@ -446,6 +451,8 @@ def _scan(
                 stored -= piece.energy
             else:
                 x = _crossing(c, half, piece.x0, piece.x1, -room) if room > 0.0 else piece.x0
+                if room > 0.0:
+                    levels.append((float(a + half * (x + 1.0)), capacity))  # it fills here
                 result.chopper += -piece.energy - room
                 result.peak_chopper = max(result.peak_chopper, _largest(-c, x, piece.x1))
                 stored = capacity
