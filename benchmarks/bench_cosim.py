@@ -124,7 +124,9 @@ def main() -> None:
     print(f"| chain in our master (planner → plant → meter) | {per_step[2]:.1f} | {1e3 / per_step[2]:.0f}× |")
     print(f"| — TrajectoryPlanner (pythonfmu) | {per_step[0]:.1f} | |")
     print(f"| — ServoPlant (compiled, through fmpy) | {per_step[1] - per_step[0]:.1f} | |")
-    print(f"| — EnergyMeter (pythonfmu, 3 channels) | {per_step[2] - per_step[1]:.1f} | |")
+    print(
+        f"| — EnergyMeter (pythonfmu, {len(METER_CHANNELS)} channels) | {per_step[2] - per_step[1]:.1f} | |"
+    )
     print(f"| Python drivetrain stepped directly (the specification) | {1e6 * python / STEPS:.1f} | |")
     print(f"\nEnergy {energy:.9f} J in all of them.")
 
