@@ -27,18 +27,31 @@ from servo_energy.bus_cycle import (
     bus_cycle,
     chopper_free_capacity,
     evaluate,
+    placed_moves,
     timelines,
 )
 from servo_energy.coefficients import round_trip
 from servo_energy.drive.components import DcBus
 from servo_energy.drive.parameters import DEFAULTS, record_values
+from servo_energy.energy import Peaks, motor_peaks
 from servo_energy.errors import ScenarioError
 from servo_energy.laws import get_law
 from servo_energy.machine import MachineBus, MachineRecordError, load_machine
 from servo_energy.machine_cycle import MachineCycle, Schedule, load_machine_cycle
 from servo_energy.plant_record import load_plant
 from servo_energy.regeneration import BusModel, cycle_energy
-from servo_energy.schedule import optimise_schedule, place, screen, shortest_durations, within_rated_torque
+from servo_energy.schedule import (
+    REFINED,
+    _grid,
+    _move_cost,
+    fitted,
+    optimise_schedule,
+    own_optimum,
+    place,
+    screen,
+    shortest_durations,
+    within_rated_torque,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 GANTRY = ROOT / "plants" / "cartesian_gantry.toml"
@@ -358,6 +371,18 @@ BAD_CYCLES = [
     ('profile = "trapezoidal"', 'profile = "jerky"', "move[0].profile"),
     ("step = 0.001", "step = 0.5", "cosim.step"),
     ("cycles = 4", "cycles = 0", "cycles"),
+    ("cycles = 4", "cycles = 5000", "at most 10000000"),
+    ("period = 4.8", "period = 0", "period = 0: must be > 0"),
+    ('name = "y_out"', 'name = "x_out"', "move[1].name"),
+    ("distance = 0.25", 'distance = "far"', "move[0].distance = 'far'"),
+    ("distance = 0.25", "distance = 0", "move[0].distance = 0"),
+    ('profile = "trapezoidal"', 'profile = "trapezoidal"\nt1_ratio = 0.6', "move[0].t1_ratio = 0.6"),
+    (
+        "start = 0.0                      # s",
+        "start = 0.0\nlatest = 5.0",
+        "move[0].latest = 5.0: must be <= period",
+    ),
+    ("step = 0.001", "step = 0.07", "must be <= the shortest T / 10 = 0.05 s"),
     ("duty = 4000.0", "duty = 9000.0", "duty"),
     ("lead = 0.3", "lead = nan", "move[2].lead"),
 ]
@@ -444,3 +469,140 @@ def test_schedule_refuses_bad_arguments(args: list[str], field: str) -> None:
     assert (
         field in done.stderr and len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr
     )
+
+
+def test_the_cycle_measures_each_kind_of_violation() -> None:
+    """A window, a precedence and an axis's order broken by a known amount, each reported as it."""
+    cycle = load_machine_cycle(CYCLE)
+    names = [m.name for m in cycle.moves]
+    programmed = cycle.programmed
+    assert float(cycle.violation(programmed)) <= 1e-15 and bool(cycle.feasible(programmed))
+    cases = {
+        # z_place_down may start 0.3 s before x_out and y_out end (2 of them end at 0.8 s): 0.1 s more
+        "precedence": ("z_place_down", 0.8 - 0.3 - 0.1, 0.1),
+        # z_pick_up ends at 4.4 s; 0.5 s later it ends after the 4.8 s period
+        "window": ("z_pick_up", 3.8 + 0.5, 0.1),
+    }
+    for kind, (name, start, amount) in cases.items():
+        starts = programmed.starts.copy()
+        starts[names.index(name)] = start
+        broken = Schedule(starts, programmed.durations)
+        assert float(cycle.violation(broken)) == pytest.approx(amount, abs=1e-12), kind
+        assert not bool(cycle.feasible(broken)), kind
+
+
+def test_the_loader_takes_what_is_allowed(tmp_path: Path) -> None:
+    """A duration on its upper bound and a latest end before the period load; 33 moves do not."""
+    text = CYCLE.read_text().replace('machine = "../plants/', f'machine = "{ROOT / "plants"}/')
+    edge = text.replace(
+        "duration = 0.8                   # s, as programmed\nbounds = [0.6, 1.6]",
+        "duration = 0.8\nbounds = [0.6, 0.8]",
+        1,
+    )
+    edge = edge.replace("start = 0.0                      # s", "start = 0.0\nlatest = 4.0", 1)
+    assert edge != text
+    path = tmp_path / "edge.toml"
+    path.write_text(edge)
+    cycle = load_machine_cycle(path)
+    assert cycle.moves[0].bounds == (0.6, 0.8) and cycle.moves[0].latest == 4.0
+    head, first = text.split("[[move]]")[:2]
+    many = head + "".join("[[move]]" + first.replace('name = "x_out"', f'name = "m{k}"') for k in range(33))
+    path.write_text(many)
+    with pytest.raises(ScenarioError, match=r"\[\[move\]\] = 33: required: 1 to 32 move tables"):
+        load_machine_cycle(path)
+
+
+def test_an_axis_makes_its_moves_in_order(tmp_path: Path) -> None:
+    """Two moves of one axis, no precedence between them: starting the second 0.1 s before the
+    first ends is a violation of 0.1 s."""
+    text = (
+        CYCLE.read_text()
+        .split("[[move]]")[0]
+        .replace('machine = "../plants/', f'machine = "{ROOT / "plants"}/')
+    )
+    for name, distance, start in (("down", -0.2, 0.0), ("up", 0.2, 1.0)):
+        text += (
+            f'[[move]]\nname = "{name}"\naxis = "z"\nprofile = "trapezoidal"\ndistance = {distance}\n'
+            f"duration = 0.6\nstart = {start}\n\n"
+        )
+    path = tmp_path / "order.toml"
+    path.write_text(text)
+    cycle = load_machine_cycle(path)
+    overlapping = Schedule(np.array([0.0, 0.5]), np.array([0.6, 0.6]))
+    assert float(cycle.violation(overlapping)) == pytest.approx(0.1, abs=1e-12)
+    assert not bool(cycle.feasible(overlapping)) and bool(cycle.feasible(cycle.programmed))
+
+
+def test_place_spans_each_moves_allowed_range() -> None:
+    """Fractions 0 start every move as early as it may, 1 as late; both keep every rule, and
+    moving one fraction from 0 to 1 moves its start by its whole slack."""
+    cycle = load_machine_cycle(CYCLE)
+    durations = cycle.programmed.durations
+    n = len(cycle.moves)
+    early, fits_early = place(cycle, durations, np.zeros(n))
+    late, fits_late = place(cycle, durations, np.ones(n))
+    assert bool(fits_early) and bool(fits_late)
+    assert early[0] == 0.0  # x_out has no predecessor and earliest 0
+    assert late[-1] + durations[-1] == pytest.approx(cycle.period)  # the last move ends at the period
+    assert np.all(late >= early - 1e-12)
+    # z_place_down as early as it may: 0.3 s before the later of x_out (0.8 s) and y_out (0.6 s)
+    assert early[2] == pytest.approx(0.8 - 0.3)
+
+
+def test_shortest_durations_are_the_limits() -> None:
+    """Where a bound allows a move its axis cannot make, the shortest T is where the peak torque
+    or speed just reaches the motor's limit."""
+    cycle = load_machine_cycle(CYCLE)
+    shortest = shortest_durations(cycle)
+    for k, move in enumerate(cycle.moves):
+        low = move.bounds[0] if move.bounds else move.duration
+        assert shortest[k] >= low
+        if shortest[k] > low:  # the limit binds: just there, no margin is left
+            model = cycle.machine.axes[move.axis].model()
+            peaks = motor_peaks(model, move.move(float(shortest[k]), model))
+            margin = float(np.max(Peaks(peaks.torque, peaks.speed).margins(model)))
+            assert abs(margin) <= 1e-9, move.name
+    assert shortest[[m.name for m in cycle.moves].index("y_out")] > 0.5  # Y's 4 N m binds below 0.59 s
+
+
+def test_own_optimum_is_each_moves_minimum() -> None:
+    """Each free move's own optimum against a dense scan of its cost."""
+    cycle = load_machine_cycle(CYCLE)
+    shortest = shortest_durations(cycle)
+    own = own_optimum(cycle, shortest)
+    origins = [p.origin for p in placed_moves(cycle, cycle.programmed)]
+    for k in (0, 1, 2):  # x_out, y_out, z_place_down
+        grid = np.linspace(shortest[k], cycle.moves[k].bounds[1], 61)
+        costs = [_move_cost(float(t), cycle, k, origins[k]) for t in grid]
+        best = float(np.min(costs))
+        assert _move_cost(float(own[k]), cycle, k, origins[k]) <= best + 1e-6 * abs(best)  # xatol 1e-5 s
+
+
+def test_fitted_shortens_in_one_proportion_to_the_period() -> None:
+    cycle = load_machine_cycle(CYCLE)
+    shortest = shortest_durations(cycle)
+    longest = np.array([m.bounds[1] for m in cycle.moves])
+    fitted_durations = fitted(cycle, shortest, longest)
+    n = len(cycle.moves)
+    assert bool(place(cycle, fitted_durations, np.zeros(n))[1])
+    fraction = (fitted_durations - shortest) / (longest - shortest)
+    assert np.allclose(fraction, fraction[0], rtol=1e-12)  # one proportion for all
+    a_little_longer = shortest + (fraction[0] + 1e-6) * (longest - shortest)
+    assert not bool(place(cycle, a_little_longer, np.zeros(n))[1])  # the largest that fits
+
+
+def test_the_screen_returns_its_best_and_covers_its_grid() -> None:
+    cycle = load_machine_cycle(CYCLE)
+    fractions, values, size = screen(cycle, cycle.programmed.durations, 5000)
+    assert 2500 <= size <= 5000
+    assert len(fractions) == min(REFINED * 8, size) and np.all(np.diff(values) >= 0.0)
+    grid = _grid(5000, len(cycle.moves), 5000)
+    assert len(grid) == size and grid.min() == 0.0 and grid.max() == 1.0
+
+
+def test_the_screen_of_a_regenerative_supply(tmp_path: Path) -> None:
+    cycle, schedule = random_cycle(7, 5.5e-4, supply="regenerative")
+    fractions, values, _ = screen(cycle, schedule.durations, 2048, cells=2048)
+    for f, value in zip(fractions[:3], values[:3], strict=True):
+        starts, _ = place(cycle, schedule.durations, f)
+        assert value == pytest.approx(bus_cycle(cycle, Schedule(starts, schedule.durations)).grid, rel=3e-3)

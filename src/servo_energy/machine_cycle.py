@@ -46,6 +46,7 @@ from .errors import ScenarioError
 from .laws import PROFILES, Move, get_law, has_ramp_times
 from .machine import Machine, MachineRecordError, load_machine
 from .plant import AxisModel
+from .scenario import MAX_STEPS
 from .toml_file import named_record, number, read_toml, refuse_unknown
 
 __all__ = [
@@ -385,12 +386,10 @@ def _check_cycle(cycle: MachineCycle, where: str) -> None:
         raise ScenarioError(
             where, "cosim.step", cycle.step, f"must be <= the shortest T / 10 = {shortest / 10:g} s"
         )
-    if cycle.period * cycle.cycles / cycle.step > 10_000_000:
+    steps = cycle.period * cycle.cycles / cycle.step
+    if steps > MAX_STEPS:
         raise ScenarioError(
-            where,
-            "cycles",
-            cycle.cycles,
-            f"{cycle.period * cycle.cycles / cycle.step:.0f} steps, at most 10000000",
+            where, "cycles", cycle.cycles, f"gives {steps:.0f} co-simulation steps, at most {MAX_STEPS}"
         )
 
 
