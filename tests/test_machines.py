@@ -340,6 +340,7 @@ def test_the_shipped_gantry() -> None:
     )
     cycle = load_machine_cycle(CYCLE)
     assert len(cycle.moves) == 8 and cycle.period == 4.8
+    assert [m.direction for m in cycle.moves] == [1, 1, -1, 1, -1, -1, -1, 1]  # the distances' signs
     assert bool(cycle.feasible(cycle.programmed))
     # the programmed moves keep every axis's peak torque and speed
     assert np.all(shortest_durations(cycle) <= cycle.programmed.durations + 1e-12)
@@ -363,7 +364,8 @@ BAD_MACHINES = [
 
 BAD_CYCLES = [
     ("period = 4.8", "period = -1", "period"),
-    ("period = 4.8", "period = 3.0", "start"),  # the program no longer fits
+    ("period = 4.8", "period = 3.0", "move[7].start = 3.8"),  # the program's last move passes the period
+    ('start = 2.2\nafter = ["z_place_up"]', 'start = 2.0\nafter = ["z_place_up"]', "move[4].start = 2.0"),
     ('axis = "x"', 'axis = "w"', "move[0].axis"),
     ("distance = 0.25", "distance = 0.3", "axis x"),
     ('after = ["x_out", "y_out"]', 'after = ["z_pick_up"]', "move[2].after"),
@@ -531,6 +533,9 @@ def test_an_axis_makes_its_moves_in_order(tmp_path: Path) -> None:
     overlapping = Schedule(np.array([0.0, 0.5]), np.array([0.6, 0.6]))
     assert float(cycle.violation(overlapping)) == pytest.approx(0.1, abs=1e-12)
     assert not bool(cycle.feasible(overlapping)) and bool(cycle.feasible(cycle.programmed))
+    path.write_text(text.replace("start = 1.0", "start = 0.5"))  # the program itself overlaps
+    with pytest.raises(ScenarioError, match=r"move\[1\]\.start = 0\.5: .* by 0\.1 s"):
+        load_machine_cycle(path)
 
 
 def test_place_spans_each_moves_allowed_range() -> None:
@@ -606,3 +611,46 @@ def test_the_screen_of_a_regenerative_supply(tmp_path: Path) -> None:
     for f, value in zip(fractions[:3], values[:3], strict=True):
         starts, _ = place(cycle, schedule.durations, f)
         assert value == pytest.approx(bus_cycle(cycle, Schedule(starts, schedule.durations)).grid, rel=3e-3)
+
+
+def test_an_unbalanced_rotary_axis_on_a_machine_bus(tmp_path: Path) -> None:
+    """An index table (gravity depends on its angle, so its holding power differs in each rest)
+    beside the Z axis: the screen's rests per cell agree with the exact form, which agrees with
+    the fine simulation."""
+    plants = ROOT / "plants"
+    machine = tmp_path / "table_machine.toml"
+    machine.write_text(
+        'name = "Table and Z"\nsource = "test"\n'
+        f'[[axis]]\nname = "t"\nplant = "{plants}/index_table.toml"\n'
+        f'[[axis]]\nname = "z"\nplant = "{plants}/ballscrew_z.toml"\n'
+        "[dc_bus]\nsupply_voltage = 540.0\ncapacitance = 5.5e-4\n"
+        "chopper_on = 673.0\nchopper_resistance = 20.0\n"
+    )
+    moves = (
+        ("t_out", "t", "cycloidal", 1.0, 0.0),
+        ("z_down", "z", "trapezoidal", -0.2, 1.2),
+        ("t_back", "t", "cycloidal", -1.0, 2.4),
+        ("z_up", "z", "trapezoidal", 0.2, 2.6),
+    )
+    text = f'name = "table"\nmachine = "{machine}"\nperiod = 4.0\n'
+    for name, axis, profile, distance, start in moves:
+        text += (
+            f'[[move]]\nname = "{name}"\naxis = "{axis}"\nprofile = "{profile}"\ndistance = {distance}\n'
+            f"duration = 1.2\nbounds = [1.2, 1.5]\nstart = {start}\n"
+        )
+    path = tmp_path / "table_cycle.toml"
+    path.write_text(text)
+    cycle = load_machine_cycle(path)
+    holds = timelines(cycle, cycle.programmed)[0].holds
+    assert abs(holds[1] - holds[0]) > 1e-3 * holds[0]  # the rests differ: gravity at 0 and at 1 rad
+    exact = bus_cycle(cycle, cycle.programmed)
+    grid, chopper, _ = fine_simulation(timelines(cycle, cycle.programmed), cycle.period, cycle.machine.bus)
+    assert exact.grid == pytest.approx(grid, rel=1e-9) and exact.chopper == pytest.approx(
+        chopper, abs=1e-9 * grid
+    )
+    fractions, values, _ = screen(cycle, cycle.programmed.durations, 512, cells=2048)
+    for f, value in zip(fractions[:3], values[:3], strict=True):
+        starts, _ = place(cycle, cycle.programmed.durations, f)
+        assert value == pytest.approx(
+            bus_cycle(cycle, Schedule(starts, cycle.programmed.durations)).grid, rel=3e-3
+        )
