@@ -277,6 +277,8 @@ def test_the_other_objectives(tmp_path: Path, objective: str) -> None:
     assert result.scheduled.bus.objective(objective) <= result.programmed.bus.objective(objective) + 1e-9
     saving = result.saving(result.programmed)
     assert saving["unit"] == ("W" if objective == "peak" else "J per cycle")
+    before = result.programmed.bus.objective(objective)
+    assert saving["percent"] == pytest.approx(100.0 * float(saving["per_cycle"]) / before)
     assert ("kWh_per_year" in saving) == (objective != "peak")
 
 
@@ -533,6 +535,10 @@ def test_an_axis_makes_its_moves_in_order(tmp_path: Path) -> None:
     overlapping = Schedule(np.array([0.0, 0.5]), np.array([0.6, 0.6]))
     assert float(cycle.violation(overlapping)) == pytest.approx(0.1, abs=1e-12)
     assert not bool(cycle.feasible(overlapping)) and bool(cycle.feasible(cycle.programmed))
+    early, fits_early = place(cycle, cycle.programmed.durations, np.zeros(2))
+    late, fits_late = place(cycle, cycle.programmed.durations, np.ones(2))
+    assert bool(fits_early) and bool(fits_late)
+    assert early[1] == pytest.approx(0.6) and late[0] == pytest.approx(cycle.period - 1.2)  # order, both ways
     path.write_text(text.replace("start = 1.0", "start = 0.5"))  # the program itself overlaps
     with pytest.raises(ScenarioError, match=r"move\[1\]\.start = 0\.5: .* by 0\.1 s"):
         load_machine_cycle(path)
@@ -603,6 +609,19 @@ def test_the_screen_returns_its_best_and_covers_its_grid() -> None:
     assert len(fractions) == min(REFINED * 8, size) and np.all(np.diff(values) >= 0.0)
     grid = _grid(5000, len(cycle.moves), 5000)
     assert len(grid) == size and grid.min() == 0.0 and grid.max() == 1.0
+
+
+@pytest.mark.parametrize("supply", ["rectifier", "regenerative"])
+def test_the_screens_peak_power(supply: str) -> None:
+    """The screen's peak grid power (the largest cell mean) against the exact peak: never above it,
+    close below it at 2048 cells."""
+    cycle, schedule = random_cycle(3, 5.5e-4, supply=supply)
+    cycle = replace(cycle, objective="peak")
+    fractions, values, _ = screen(cycle, schedule.durations, 256, cells=2048)
+    for f, value in zip(fractions[:3], values[:3], strict=True):
+        starts, _ = place(cycle, schedule.durations, f)
+        exact = bus_cycle(cycle, Schedule(starts, schedule.durations)).peak_grid_power
+        assert 0.97 * exact <= value <= exact * (1 + 1e-9)
 
 
 def test_the_screen_of_a_regenerative_supply(tmp_path: Path) -> None:
