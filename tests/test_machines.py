@@ -232,7 +232,7 @@ def test_a_single_axis_machine_is_todays_single_axis(record: str, profile: str, 
     )
     period = 2.0 * (duration + dwell)
     placed = [PlacedMove(move, 1, 0.0, 0.0), PlacedMove(move, -1, distance, duration + dwell)]
-    machine = evaluate([AxisTimeline("a", axis, model.inverter_efficiency, placed, period)], period, bus)
+    machine = evaluate([AxisTimeline("a", axis, model.inverter_efficiency, placed)], period, bus)
     grid, chopper = today.bus(model)
     assert machine.grid == pytest.approx(float(grid), rel=1e-11)
     assert machine.chopper == pytest.approx(float(chopper), rel=1e-9, abs=1e-11)
@@ -454,6 +454,9 @@ def test_schedule_command(tmp_path: Path) -> None:
     assert sweep[1]["programmed_chopper_J"] <= sweep[0]["programmed_chopper_J"]
     assert 5.5e-4 < sweep[-1]["programmed_chopper_free_F"] < 1e-2
     assert figure.stat().st_size > 10_000
+    offset = record["offset"]
+    assert offset["move"] == "z_place_down" and offset["grid_J_lowest"] <= offset["grid_J_highest"]
+    assert offset["best_offset_s"] >= -0.3 - 1e-9  # its lead: it may start 0.3 s before X and Y arrive
     assert all(math.isfinite(v) for v in plans)
 
 

@@ -29,13 +29,14 @@ from numpy.polynomial import chebyshev as cheb
 from ._types import FloatArray
 from .bus_cycle import (
     _INTEGRAL,
-    _NODES,
     _TO_COEFFICIENTS,
     MAX_HALVINGS,
     TAIL,
     AxisTimeline,
     PlacedMove,
     _move_breakpoints,
+    inverter_dc_power,
+    node_times,
     placed_moves,
 )
 from .machine_cycle import MachineCycle, Schedule
@@ -128,13 +129,13 @@ def _values(
     b: FloatArray,
 ) -> tuple[FloatArray, list[tuple[FloatArray, FloatArray]]]:
     """``P`` at every segment's nodes (schedules, segments, NODES), W, and each axis's ``(p, tau)``."""
-    t = (0.5 * (a + b))[..., None] + (0.5 * (b - a))[..., None] * _NODES
+    t = node_times(a, b)
     total = np.zeros(t.shape)
     per_axis = []
     for index, spec in enumerate(cycle.machine.axes):
         moves = cycle.moves_of(index)
         timeline = AxisTimeline(
-            spec.name, models[index], spec.inverter_efficiency, [placed[k] for k in moves], cycle.period
+            spec.name, models[index], spec.inverter_efficiency, [placed[k] for k in moves]
         )
         ends = starts[:, moves] + np.array([float(placed[k].move.duration) for k in moves])
         rest = np.sum(t[..., None] >= ends[:, None, None, :], axis=-1)
@@ -147,8 +148,7 @@ def _values(
                     models[index], placed[k].move, placed[k].direction, local[inside], placed[k].origin
                 )
                 power[inside], torque[inside] = forces.power, forces.torque
-        dc = np.where(power > 0.0, power / spec.inverter_efficiency, power * spec.inverter_efficiency)
-        total += dc
+        total += inverter_dc_power(power, spec.inverter_efficiency)
         per_axis.append((power, torque))
     return total, per_axis
 
@@ -160,7 +160,7 @@ def _axis_integrals(
     out: tuple[list[FloatArray], ...] = ([], [], [], [])
     for spec, (power, torque) in zip(cycle.machine.axes, axis_values, strict=True):
         motor = half * (power @ _INTEGRAL)
-        dc_power = np.where(power > 0.0, power / spec.inverter_efficiency, power * spec.inverter_efficiency)
+        dc_power = inverter_dc_power(power, spec.inverter_efficiency)
         out[0].append(np.sum(motor, axis=1))
         out[1].append(np.sum(np.maximum(motor, 0.0), axis=1))
         out[2].append(np.sum(half * (dc_power @ _INTEGRAL), axis=1))

@@ -33,11 +33,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
 
-from ._types import FloatArray
+from ._types import FloatArray, Real
 from .laws import Move
 from .machine import MachineBus
 from .machine_cycle import MachineCycle, Schedule
-from .piecewise import holding_torque, piece_bounds, torque_along
+from .piecewise import holding_torque, piece_bounds, resting_power, torque_along
 from .plant import AxisModel
 from .regeneration import BUS_SCAN_ROUND_TRIPS
 
@@ -73,6 +73,19 @@ _INTEGRAL = _TO_COEFFICIENTS.T @ np.array([2.0 / (1.0 - k * k) if k % 2 == 0 els
 """Weights of the node values giving the interpolant's integral over [-1, 1] (Fejer's first rule)."""
 
 
+def inverter_dc_power(power: FloatArray, efficiency: Real) -> FloatArray:
+    """What a converter of ``efficiency`` takes from its DC side for ``power`` on its other side:
+    ``p / eta`` while ``p > 0``, ``eta p`` while ``p < 0``, W (or J: it is linear on each sign)."""
+    dc: FloatArray = np.where(power > 0.0, power / efficiency, power * efficiency)
+    return dc
+
+
+def node_times(a: FloatArray, b: FloatArray) -> FloatArray:
+    """The interpolation nodes of every segment ``[a, b]`` (leading axes), s: (..., NODES)."""
+    times: FloatArray = (0.5 * (a + b))[..., None] + (0.5 * (b - a))[..., None] * _NODES
+    return times
+
+
 @dataclass(frozen=True)
 class PlacedMove:
     """A move of one axis placed in the cycle: the law over ``|L|``, its sign, its origin (m or rad)
@@ -98,14 +111,13 @@ class AxisTimeline:
         axis: AxisModel,
         inverter_efficiency: float,
         moves: Sequence[PlacedMove],
-        period: float,
     ) -> None:
-        self.name, self.axis, self.efficiency, self.period = name, axis, inverter_efficiency, period
+        self.name, self.axis, self.efficiency = name, axis, inverter_efficiency
         self.moves = tuple(sorted(moves, key=lambda m: m.start))
         first = self.moves[0].origin if self.moves else 0.0
         positions = [first] + [m.origin + m.direction * float(m.move.distance) for m in self.moves]
         self.hold_torques = np.array([float(holding_torque(axis, q)) for q in positions])
-        self.holds = axis.resistance * (self.hold_torques / axis.torque_constant) ** 2
+        self.holds = resting_power(axis, self.hold_torques)
 
     def motor_power(self, t: FloatArray) -> FloatArray:
         """``p = e i`` at the times ``t`` in [0, period], W."""
@@ -129,9 +141,7 @@ class AxisTimeline:
 
     def dc_power(self, t: FloatArray) -> FloatArray:
         """What the inverter draws from the bus: ``p / eta`` motoring, ``eta p`` generating, W."""
-        p = self.motor_power(t)
-        dc: FloatArray = np.where(p > 0.0, p / self.efficiency, p * self.efficiency)
-        return dc
+        return inverter_dc_power(self.motor_power(t), self.efficiency)
 
     def breakpoints(self) -> list[float]:
         """Times where ``p`` may not be smooth, and each move's equal parts, s."""
@@ -191,7 +201,6 @@ def timelines(cycle: MachineCycle, schedule: Schedule) -> list[AxisTimeline]:
             spec.model(),
             spec.inverter_efficiency,
             [placed[j] for j in cycle.moves_of(k)],
-            cycle.period,
         )
         for k, spec in enumerate(cycle.machine.axes)
     ]
@@ -220,15 +229,6 @@ class BusPower:
         total: FloatArray = before[k] + partial
         return total
 
-    def at(self, t: FloatArray) -> FloatArray:
-        """``P(t)``, W (``t`` in [0, period])."""
-        k = np.clip(np.searchsorted(self.b, t, side="right"), 0, len(self.b) - 1)
-        x = (2.0 * t - self.a[k] - self.b[k]) / (self.b[k] - self.a[k])
-        values: FloatArray = np.array(
-            [cheb.chebval(xi, self.coefficients[ki]) for xi, ki in zip(x, k, strict=True)]
-        )
-        return values
-
 
 @dataclass(frozen=True)
 class AxisEnergy:
@@ -241,11 +241,6 @@ class AxisEnergy:
     consumed: float
     dc: float
     rms_torque: float = 0.0
-
-    @property
-    def inverter(self) -> float:
-        """The inverter's loss ``int (d - p)``, J (>= 0)."""
-        return self.dc - self.motor
 
 
 @dataclass(frozen=True)
@@ -313,20 +308,20 @@ def bus_power(axes: Sequence[AxisTimeline], period: float) -> BusPower:
 
 def _bus_values(axes: Sequence[AxisTimeline], a: FloatArray, b: FloatArray) -> FloatArray:
     """``P`` at each segment's nodes, (segments, NODES), W."""
-    t = (0.5 * (a + b))[:, None] + (0.5 * (b - a))[:, None] * _NODES[None, :]
+    t = node_times(a, b)
     total: FloatArray = sum((axis.dc_power(t.ravel()) for axis in axes), np.zeros(t.size)).reshape(t.shape)
     return total
 
 
 def _axis_energies(axes: Sequence[AxisTimeline], power: BusPower) -> tuple[AxisEnergy, ...]:
     """Each axis's integrals on the bus's segments (on each, ``p_k`` has one sign)."""
-    t = (0.5 * (power.a + power.b))[:, None] + (0.5 * (power.b - power.a))[:, None] * _NODES[None, :]
+    t = node_times(power.a, power.b)
     half = 0.5 * (power.b - power.a)
     out = []
     period = float(power.b[-1])
     for axis in axes:
         p = axis.motor_power(t.ravel()).reshape(t.shape)
-        d = np.where(p > 0.0, p / axis.efficiency, p * axis.efficiency)
+        d = inverter_dc_power(p, axis.efficiency)
         motor, dc = half * (p @ _INTEGRAL), half * (d @ _INTEGRAL)
         squared = float(np.sum(half * (axis.motor_torque(t.ravel()).reshape(t.shape) ** 2 @ _INTEGRAL)))
         consumed = float(np.sum(np.maximum(motor, 0.0)))

@@ -515,15 +515,9 @@ def _machine_recording(args: argparse.Namespace, cycle: MachineCycle) -> tuple[A
     from .machine_rerun import machine_blueprint
     from .rerun_log import open_recording
 
-    mode, *rest = args.rerun
-    if len(rest) > (0 if mode == "spawn" else 1):
-        raise InputError("--rerun", " ".join(args.rerun), "takes spawn, save PATH.rrd or serve [WEB_PORT]")
-    port = int(rest[0]) if mode == "serve" and rest and rest[0].isdigit() else 9090
-    if mode == "serve" and not 1024 <= port < 65535:
-        raise InputError("--rerun serve", port, "the web port must be an integer in 1024..65534")
+    mode, path, port = _rerun_target(args.rerun)
     plans = {"programmed": ["programmed"], "scheduled": ["scheduled"], "both": ["programmed", "scheduled"]}
     blueprint = machine_blueprint(args.viz, plans[args.schedule], [a.name for a in cycle.machine.axes])
-    path = Path(rest[0]) if mode == "save" and rest else None
     recording, server = open_recording(mode, path, web_port=port, host=args.host)
     recording.send_blueprint(blueprint)
     return recording, server
@@ -535,17 +529,21 @@ def _viewer(args: argparse.Namespace, scenario: Scenario) -> RerunStream | None:
         return None
     from .rerun_log import RerunStream
 
-    mode, *rest = args.rerun
+    mode, path, port = _rerun_target(args.rerun)
+    return RerunStream(scenario, mode, path, args.viz, announce=not args.json, web_port=port, host=args.host)
+
+
+def _rerun_target(words: list[str]) -> tuple[str, Path | None, int]:
+    """``--rerun spawn | save PATH.rrd | serve [WEB_PORT]`` as ``(mode, path, web port)``."""
+    mode, *rest = words
     if len(rest) > (0 if mode == "spawn" else 1):
-        raise InputError("--rerun", " ".join(args.rerun), "takes spawn, save PATH.rrd or serve [WEB_PORT]")
-    if mode == "serve":
-        port = rest[0] if rest else "9090"
-        if not port.isdigit() or not 1024 <= int(port) < 65535:
-            raise InputError("--rerun serve", port, "the web port must be an integer in 1024..65534")
-        return RerunStream(
-            scenario, mode, None, args.viz, announce=not args.json, web_port=int(port), host=args.host
-        )
-    return RerunStream(scenario, mode, Path(rest[0]) if rest else None, args.viz, announce=not args.json)
+        raise InputError("--rerun", " ".join(words), "takes spawn, save PATH.rrd or serve [WEB_PORT]")
+    if mode != "serve":
+        return mode, Path(rest[0]) if rest else None, 9090
+    port = rest[0] if rest else "9090"
+    if not port.isdigit() or not 1024 <= int(port) < 65535:
+        raise InputError("--rerun serve", port, "the web port must be an integer in 1024..65534")
+    return mode, None, int(port)
 
 
 def _export_ssp(args: argparse.Namespace) -> dict[str, Any]:
@@ -636,7 +634,7 @@ def _schedule(args: argparse.Namespace) -> dict[str, Any]:
     from dataclasses import replace
 
     from .schedule import optimise_schedule
-    from .schedule_figure import plot_offset
+    from .schedule_figure import offset_curve, plot_offset
     from .schedule_output import capacitance_sweep, schedule_record
 
     cycle = _machine_cycle(args.cycle)
@@ -654,7 +652,14 @@ def _schedule(args: argparse.Namespace) -> dict[str, Any]:
     if capacitances:
         record["capacitance_sweep"] = capacitance_sweep(result, capacitances)
     if args.plot is not None:
-        record["plot"] = str(plot_offset(result, names.index(offset), args.plot))
+        offsets, energies = offset_curve(result, names.index(offset))
+        record["plot"] = str(plot_offset(result, names.index(offset), args.plot, (offsets, energies)))
+        record["offset"] = {
+            "move": offset,
+            "grid_J_lowest": float(np.min(energies)),
+            "grid_J_highest": float(np.max(energies)),
+            "best_offset_s": float(offsets[int(np.argmin(energies))]),
+        }
     return record
 
 

@@ -51,6 +51,7 @@ __all__ = [
     "consumed_energy",
     "move_profile",
     "piece_bounds",
+    "resting_power",
     "regenerated_energy",
     "sweep_shape",
     "torque_along",
@@ -119,6 +120,12 @@ def holding_torque(axis: AxisModel, position: Real) -> FloatArray:
     """Motor torque holding the load at rest at ``position``: ``Kr G(q) / eta`` (N m; F qd = 0 >= 0)."""
     torque: FloatArray = np.asarray(axis.ratio) * axis.gravity(position) / np.asarray(axis.efficiency)
     return torque
+
+
+def resting_power(axis: AxisModel, torque: Real) -> FloatArray:
+    """``p = e i = R (tau / Kt)^2``: what the motor takes holding ``torque`` at rest, W."""
+    power: FloatArray = axis.resistance * (np.asarray(torque) / axis.torque_constant) ** 2
+    return power
 
 
 @dataclass(frozen=True)

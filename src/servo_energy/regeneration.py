@@ -30,7 +30,7 @@ import numpy as np
 from ._types import FloatArray, Real
 from .errors import InputError
 from .laws import Move
-from .piecewise import consumed_energy, holding_torque, move_profile, regenerated_energy
+from .piecewise import consumed_energy, holding_torque, move_profile, regenerated_energy, resting_power
 from .plant import AxisModel
 
 __all__ = [
@@ -237,7 +237,7 @@ def cycle_energy(axis: AxisModel, move: Move, dwell: Real = 0.0) -> CycleEnergy:
     forward, backward = move_profile(axis, move, 1), move_profile(axis, move, -1)
     distance = np.asarray(move.distance, dtype=float)
     holds = [holding_torque(axis, distance), holding_torque(axis, 0.0 * distance)]
-    dwell_energy = [axis.resistance * (h / axis.torque_constant) ** 2 * dwell for h in holds]
+    dwell_energy = [resting_power(axis, h) * dwell for h in holds]
     shape = np.broadcast_shapes(np.shape(forward.energies)[1:], np.shape(dwell_energy[0]))
     pieces = np.concatenate(
         [

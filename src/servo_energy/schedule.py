@@ -164,7 +164,7 @@ def _move_cost(duration: float, cycle: MachineCycle, k: int, origin: float) -> f
     spec = cycle.machine.axes[move.axis]
     model = spec.model()
     placed = PlacedMove(move.move(duration, model), move.direction, origin, 0.0)
-    timeline = AxisTimeline(spec.name, model, spec.inverter_efficiency, [placed], duration)
+    timeline = AxisTimeline(spec.name, model, spec.inverter_efficiency, [placed])
     hold = float(timeline.holds[-1]) / spec.inverter_efficiency
     moving = float(bus_power([timeline], duration).cumulative(np.array([duration]))[0])
     return moving - hold * duration
@@ -257,12 +257,12 @@ def _blocks(
     placed = placed_moves(cycle, Schedule(np.zeros(len(cycle.moves)), durations))
     for axis_index, spec in enumerate(cycle.machine.axes):
         mine = [placed[k] for k in cycle.moves_of(axis_index)]
-        rests = AxisTimeline(spec.name, spec.model(), spec.inverter_efficiency, mine, cycle.period)
+        rests = AxisTimeline(spec.name, spec.model(), spec.inverter_efficiency, mine)
         holds.append(rests.holds / spec.inverter_efficiency * h)
     for k, move in enumerate(cycle.moves):
         spec = cycle.machine.axes[move.axis]
         cells = int(math.ceil(durations[k] / h - 1e-9))
-        timeline = AxisTimeline(spec.name, spec.model(), spec.inverter_efficiency, [placed[k]], cells * h)
+        timeline = AxisTimeline(spec.name, spec.model(), spec.inverter_efficiency, [placed[k]])
         edges = np.arange(cells + 1, dtype=float) * h
         blocks.append(np.diff(bus_power([timeline], cells * h).cumulative(edges)))
     return blocks, holds

@@ -50,15 +50,17 @@ def offset(cycle: MachineCycle, move: int, starts: FloatArray, durations: FloatA
     return following
 
 
-def plot_offset(result: ScheduleResult, move: int, target: Path) -> Path:
-    """Draw :func:`offset_curve` to ``target`` (PNG) and return it."""
+def plot_offset(
+    result: ScheduleResult, move: int, target: Path, curve: tuple[FloatArray, FloatArray]
+) -> Path:
+    """Draw ``curve``, :func:`offset_curve`'s ``(offsets, energies)``, to ``target`` (PNG); return it."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     cycle = result.cycle
-    offsets, energies = offset_curve(result, move)
+    offsets, energies = curve
     name = cycle.moves[move].name
     before = " and ".join(cycle.moves[k].name for k in cycle.moves[move].after)
     best = int(np.argmin(energies))
