@@ -1,27 +1,40 @@
 """Mutation testing with cosmic-ray: each mutant of a module against the tests that cover it.
 
-Run:  pip install cosmic-ray
+Run:  pip install -e '.[mutation]'
       python benchmarks/mutation.py src/servo_energy/regeneration.py \\
-          --pytest "tests/test_piecewise.py -k 'not slow'" [--sample N] [--seed S]
+          --pytest "tests/test_piecewise.py -k 'not slow'" [--sample N] [--seed S] [--json out.json]
 
-Not in CI (each mutant is one test run). The repository is copied to a scratch folder, the
-mutants are listed by ``cosmic-ray init`` (every operator cosmic-ray has), ``--sample N`` of them
-drawn at random (``--seed``: the same draw again), and each is applied, tested and reverted
-there by ``cosmic-ray mutate-and-test``: killed when the tests fail or time out, survived when
-they pass, incompetent when the mutant cannot even be imported.  Prints the score and one line
-per survivor (operator, line, function) for docs/testing.md, where each survivor gets its reason
-(equivalent, or the test added).
+Not in CI.  The repository is cloned to a scratch folder and the mutants are listed by
+``cosmic-ray init`` (every operator cosmic-ray has); ``--sample N`` draws N of them at random.
+Each is then tested two ways (benchmarks/mutation_fork.py):
+
+- fast, for a change inside a function's body (most mutants): the mutated body swapped into the
+  live function in a forked child that runs only the tests that execute the mutated line (from a
+  baseline coverage run), fastest first, stopping at the first failure;
+- on disk, for the rest (module constants, defaults, class bodies, and any fast-path timeout):
+  ``cosmic-ray mutate-and-test`` writes the mutant into the clone and runs all the given tests in
+  a fresh process.
+
+Killed when a test fails (or, on disk, times out), survived when the tests pass, uncovered when no
+test executes the line, incompetent when the mutant does not compile; mutations inside
+annotations are counted apart (never evaluated under ``from __future__ import annotations``).
+Tests that run the package in a subprocess (the CLI, the FMUs) see the mutant only on disk, so
+give the fast path in-process tests.  Prints the score and one line per survivor (operator, line,
+function, the mutated line) for docs/testing.md, where each survivor gets its reason.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import random
+import shlex
 import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -69,6 +82,23 @@ def outcome(work: Path, mutation: dict[str, object], test_command: str) -> str:
     return "survived" if result.get("test_outcome") == "survived" else "killed"
 
 
+def fast_outcomes(
+    work: Path, module: str, test_args: list[str], chosen: list[dict[str, object]], parallel: int
+) -> list[str]:
+    """Each mutant's outcome on the fast path (benchmarks/mutation_fork.py, run in the clone)."""
+    plan, results = work / "mutation_plan.json", work / "mutation_results.json"
+    plan.write_text(
+        json.dumps({"module_path": module, "pytest": test_args, "mutants": chosen, "parallel": parallel})
+    )
+    env = {**os.environ, "CI": "true", "PYTHONPATH": str(work / "src"), "OPENBLAS_NUM_THREADS": "1"}
+    fork = Path(__file__).with_name("mutation_fork.py")
+    subprocess.run([sys.executable, str(fork), str(plan), str(results)], cwd=work, env=env, check=True)
+    found = json.loads(results.read_text())
+    if found["baseline_failed"]:
+        print(f"left out, failing unmutated: {', '.join(found['baseline_failed'])}")
+    return [str(m["outcome"]) for m in found["mutants"]]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("module", help="the module to mutate, e.g. src/servo_energy/regeneration.py")
@@ -77,30 +107,64 @@ def main() -> None:
     )
     parser.add_argument("--sample", type=int, help="test N mutants drawn at random (default: all)")
     parser.add_argument("--seed", type=int, default=1, help="the draw's seed")
+    parser.add_argument("--parallel", type=int, default=2, help="fast-path children at a time (default 2)")
+    parser.add_argument("--json", type=Path, help="write every mutant and its outcome here")
     args = parser.parse_args()
     if shutil.which("cosmic-ray") is None:
-        sys.exit("mutation.py: cosmic-ray is not installed: pip install cosmic-ray")
+        sys.exit("mutation.py: cosmic-ray is not installed: pip install -e '.[mutation]'")
+    started = time.monotonic()
     with tempfile.TemporaryDirectory(prefix="servo_energy_mutation_") as scratch:
         work = Path(scratch) / "repo"
         subprocess.run(["git", "clone", "-q", str(ROOT), str(work)], check=True)
         command = f"env CI=true PYTHONPATH={work / 'src'} {sys.executable} -m pytest {PYTEST} {args.pytest}"
         found = mutants(work, args.module, command)
+        found.sort(key=lambda m: (m["start_pos"], m["operator_name"], m["occurrence"]))  # type: ignore[arg-type]
         chosen = (
             found
             if args.sample is None
             else random.Random(args.seed).sample(found, min(args.sample, len(found)))
         )
-        results = [(m, outcome(work, m, command)) for m in chosen]
-    killed = sum(1 for _, r in results if r == "killed")
-    competent = sum(1 for _, r in results if r != "incompetent")
-    tested = f"{killed} killed of {competent} mutants tested ({len(found)} in all; seed {args.seed})"
-    print(f"{args.module}: {tested}")
-    if competent:
-        print(f"score: {100.0 * killed / competent:.1f} %")
-    for mutation, result in results:
-        if result == "survived":
-            line = mutation["start_pos"][0]  # type: ignore[index]
-            print(f"survived: {mutation['operator_name']} line {line} in {mutation['definition_name']}")
+        outcomes = fast_outcomes(work, args.module, shlex.split(args.pytest), chosen, args.parallel)
+        on_disk = sum(1 for o in outcomes if o == "disk")
+        outcomes = [
+            outcome(work, m, command) if o == "disk" else o for m, o in zip(chosen, outcomes, strict=True)
+        ]
+        lines = (work / args.module).read_text().splitlines()
+    report(args.module, len(found), args.seed if args.sample else None, chosen, outcomes, lines)
+    print(f"{on_disk} mutants tested on disk; {time.monotonic() - started:.0f} s in all")
+    if args.json:
+        args.json.write_text(json.dumps([{**m, "outcome": o} for m, o in zip(chosen, outcomes, strict=True)]))
+
+
+def report(
+    module: str,
+    listed: int,
+    seed: int | None,
+    chosen: list[dict[str, object]],
+    outcomes: list[str],
+    lines: list[str],
+) -> None:
+    """The score (killed of the mutants tested: annotations and incompetent ones left out) and
+    one line per survivor and uncovered mutant."""
+    count = {
+        kind: outcomes.count(kind)
+        for kind in ("killed", "survived", "uncovered", "annotation", "incompetent")
+    }
+    tested = count["killed"] + count["survived"] + count["uncovered"]
+    drawn = f"{len(chosen)} of {listed} drawn, seed {seed}" if seed is not None else f"all {listed}"
+    print(
+        f"{module}: {count['killed']} killed of {tested} mutants tested ({drawn}; "
+        f"{count['annotation']} in annotations, {count['incompetent']} incompetent)"
+    )
+    if tested:
+        print(f"score: {100.0 * count['killed'] / tested:.1f} %")
+    for mutation, result in zip(chosen, outcomes, strict=True):
+        if result in ("survived", "uncovered"):
+            line = int(mutation["start_pos"][0])  # type: ignore[index]
+            print(
+                f"{result}: {mutation['operator_name']} line {line} in {mutation['definition_name']}: "
+                f"{lines[line - 1].strip()}"
+            )
 
 
 if __name__ == "__main__":

@@ -1,0 +1,367 @@
+"""The fast path of benchmarks/mutation.py: mutants applied in memory and tested in forked children.
+
+Run by mutation.py inside its scratch clone (``python mutation_fork.py PLAN RESULTS``), never by
+hand.  The parent imports the package and collects the tests once; a baseline child runs them all
+under coverage, recording which tests execute each line of the module and how long each takes.
+Then each mutant is compiled from cosmic-ray's mutated source and, when the change lies inside a
+function's body, applied by swapping that function's ``__code__`` (every reference to the function
+sees it) in a forked child that runs, fastest first and ``-x``, only the tests that execute the
+mutated line.  A mutant the swap cannot express (a module constant, a default, a class body) is
+returned as ``disk``: mutation.py tests it the slow way, on disk in a fresh process.
+
+Outcomes: ``killed`` (a test failed), ``survived`` (the covering tests pass), ``uncovered`` (no
+test executes the line: survived without a run), ``annotation`` (the mutation is inside an
+annotation, never evaluated under ``from __future__ import annotations``), ``incompetent`` (the
+mutated source does not compile) and ``disk``.  A timeout or a pytest error in the fast path is
+also ``disk``, so a hang caused by forking is never counted as a kill.
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib
+import json
+import os
+import signal
+import sys
+import tempfile
+import time
+import types
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import coverage
+import hypothesis
+import pytest
+from cosmic_ray.mutating import mutate_code
+from cosmic_ray.plugins import get_operator
+
+PYTEST = ["-x", "-q", "-p", "no:cacheprovider", "-p", "no:warnings"]
+#: a fast-path child may run this many times its tests' baseline duration (plus 10 s) before it
+#: is stopped and its mutant handed to the disk path
+TIMEOUT_FACTOR = 5.0
+
+
+class Recorder:
+    """A pytest plugin: per test, its duration and outcome, and coverage switched to its id."""
+
+    def __init__(self, cov: coverage.Coverage) -> None:
+        self.cov = cov
+        self.durations: dict[str, float] = {}
+        self.failed: set[str] = set()
+
+    @pytest.hookimpl(tryfirst=True)
+    def pytest_runtest_setup(self, item: pytest.Item) -> None:
+        self.cov.switch_context(item.nodeid)
+
+    def pytest_runtest_logreport(self, report: pytest.TestReport) -> None:
+        self.durations[report.nodeid] = self.durations.get(report.nodeid, 0.0) + report.duration
+        if report.failed:
+            self.failed.add(report.nodeid)
+
+
+def baseline(source: Path, args: list[str], scratch: Path) -> dict[str, Any]:
+    """The unmutated tests under coverage, in a child: lines -> tests, durations, failures."""
+    read, write = os.pipe()
+    child = os.fork()
+    if child == 0:
+        os.close(read)
+        cov = coverage.Coverage(data_file=None, include=[str(source)])
+        recorder = Recorder(cov)
+        cov.start()
+        _silenced(lambda: pytest.main([*PYTEST[2:], "--basetemp", str(scratch), *args], plugins=[recorder]))
+        cov.stop()
+        lines = cov.get_data().contexts_by_lineno(str(source))
+        found = {
+            "lines": {str(k): sorted(set(v) - {""}) for k, v in lines.items()},
+            "durations": recorder.durations,
+            "failed": sorted(recorder.failed),
+        }
+        with os.fdopen(write, "w") as out:
+            json.dump(found, out)
+        os._exit(0)
+    os.close(write)
+    with os.fdopen(read) as handle:
+        text = handle.read()
+    os.waitpid(child, 0)
+    return dict(json.loads(text))
+
+
+def _silenced(run: Any) -> Any:
+    """``run()`` with this process's stdout and stderr sent to /dev/null."""
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 1)
+    os.dup2(null, 2)
+    return run()
+
+
+def annotation_spans(tree: ast.AST) -> list[tuple[tuple[int, int], tuple[int, int]]]:
+    """Where the module's annotations are: (start, end) as (line, column)."""
+    nodes: list[ast.expr] = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.arg) and node.annotation is not None:
+            nodes.append(node.annotation)
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and node.returns is not None:
+            nodes.append(node.returns)
+        elif isinstance(node, ast.AnnAssign):
+            nodes.append(node.annotation)
+    return [((n.lineno, n.col_offset), (n.end_lineno or n.lineno, n.end_col_offset or 0)) for n in nodes]
+
+
+def _codes(code: types.CodeType) -> Iterator[types.CodeType]:
+    """``code`` and every code object nested in it."""
+    yield code
+    for const in code.co_consts:
+        if isinstance(const, types.CodeType):
+            yield from _codes(const)
+
+
+def _shallow(code: types.CodeType) -> tuple[object, ...]:
+    """A code object's own instructions, constants and names, its nested code by name only
+    (so a function differs when its body does, its module only when the module's own code does)."""
+    consts = tuple(("code", c.co_qualname) if isinstance(c, types.CodeType) else c for c in code.co_consts)
+    return code.co_code, consts, code.co_names
+
+
+def changed_functions(original: types.CodeType, mutated: types.CodeType) -> tuple[set[str], bool] | None:
+    """The qualified names of the outermost functions whose bodies the mutation changed, and
+    whether the module's own code changed too (a constant, a default); None when a class body
+    changed or the mutation added or removed code."""
+    before = {c.co_qualname: _shallow(c) for c in _codes(original)}
+    after = {c.co_qualname: c for c in _codes(mutated)}
+    if set(before) != set(after):
+        return None
+    differing = {name for name, code in after.items() if _shallow(code) != before[name]}
+    classes = {c.co_qualname for c in _codes(original) if not c.co_flags & 0x02} - {"<module>"}
+    if not differing or differing & classes:
+        return None
+    functions = {name.split(".<locals>.")[0] for name in differing - {"<module>"}}
+    return functions, "<module>" in differing
+
+
+def live_functions(namespace: dict[str, object], module: str) -> dict[str, types.FunctionType]:
+    """The functions and methods a module's namespace defines, by qualified name (properties,
+    static and class methods and cached functions unwrapped)."""
+    found: dict[str, types.FunctionType] = {}
+
+    def visit(value: object, depth: int) -> None:
+        for inner in (getattr(value, "fget", None), getattr(value, "fset", None)):
+            if inner is not None:
+                visit(inner, depth)
+        value = getattr(value, "__func__", value)
+        value = getattr(value, "__wrapped__", value)
+        if isinstance(value, types.FunctionType) and value.__module__ == module:
+            found.setdefault(value.__code__.co_qualname, value)
+        elif isinstance(value, type) and value.__module__ == module and depth < 3:
+            for member in vars(value).values():
+                visit(member, depth + 1)
+
+    for value in namespace.values():
+        visit(value, 0)
+    return found
+
+
+Swaps = list[tuple[types.FunctionType, types.CodeType]]
+
+
+def code_swaps(module: types.ModuleType, names: set[str], mutated: types.CodeType) -> Swaps | None:
+    """The swaps that put the mutated bodies of ``names`` into the live functions, or None when
+    a function is not reachable from the module or its closure's shape changed."""
+    codes = {c.co_qualname: c for c in _codes(mutated)}
+    live = live_functions(vars(module), module.__name__)
+    swaps = []
+    for name in names:
+        function = live.get(name)
+        if function is None or len(codes[name].co_freevars) != len(function.__code__.co_freevars):
+            return None
+        swaps.append((function, codes[name]))
+    return swaps
+
+
+def module_changes(module: types.ModuleType, mutated: types.CodeType) -> dict[str, object] | None:
+    """Run the mutated module in a namespace of its own (in the child) and make the live module
+    match it: every function's defaults, and the module's changed constants, set in place.  None
+    when a changed constant is also bound in another module (``from x import C``: the mutant would
+    not reach it there)."""
+    namespace: dict[str, object] = {"__name__": module.__name__, "__package__": module.__package__}
+    namespace["__file__"] = module.__file__
+    exec(mutated, namespace)  # noqa: S102 — the mutant under test, in the forked child
+    live, new = vars(module), live_functions(namespace, module.__name__)
+    for name, function in live_functions(live, module.__name__).items():
+        if name in new:
+            function.__defaults__ = new[name].__defaults__
+            function.__kwdefaults__ = new[name].__kwdefaults__
+    changed = {
+        key: value
+        for key, value in namespace.items()
+        if key in live
+        and not callable(value)
+        and not isinstance(value, types.ModuleType)
+        and value is not live[key]
+        and _differs(value, live[key])
+    }
+    others = [
+        vars(other)
+        for name, other in list(sys.modules.items())
+        if name.startswith("servo_energy") and other is not module and isinstance(other, types.ModuleType)
+    ]
+    if any(namespace.get(key) is live[key] for namespace in others for key in changed):
+        return None
+    return changed
+
+
+def _differs(a: object, b: object) -> bool:
+    """Whether two constants differ (arrays compared element by element)."""
+    try:
+        return bool(a != b)
+    except (ValueError, TypeError):
+        return True
+
+
+@dataclass
+class Job:
+    """One mutant for the fast path: the bodies to swap in, the mutated module code when its
+    defaults or constants changed, the tests to run (fastest first) and how long they may take."""
+
+    index: int
+    swaps: Swaps
+    module_code: types.CodeType | None
+    tests: list[str]
+    timeout: float
+
+
+def start(job: Job, module: types.ModuleType, scratch: Path) -> int:
+    """Fork a child that makes the job's changes and runs its tests; its exit status is pytest's
+    (99: the change cannot be made in memory)."""
+    child = os.fork()
+    if child == 0:
+        if job.module_code is not None:
+            changed = module_changes(module, job.module_code)
+            if changed is None:
+                os._exit(99)
+            vars(module).update(changed)
+        for function, code in job.swaps:
+            function.__code__ = code
+        _no_shrinking()
+        status = _silenced(lambda: pytest.main([*PYTEST, "--basetemp", str(scratch), *job.tests]))
+        os._exit(int(status))
+    return child
+
+
+def run_jobs(
+    jobs: list[Job], module: types.ModuleType, scratch: Path, parallel: int
+) -> Iterator[tuple[int, str]]:
+    """``(index, killed | survived | disk)`` for each job, ``parallel`` children at a time."""
+    waiting = list(reversed(jobs))
+    running: dict[int, tuple[Job, float]] = {}
+    while waiting or running:
+        while waiting and len(running) < parallel:
+            job = waiting.pop()
+            child = start(job, module, scratch / f"mutant{job.index}")
+            running[child] = (job, time.monotonic() + job.timeout)
+        time.sleep(0.01)
+        for child, (job, deadline) in list(running.items()):
+            done, status = os.waitpid(child, os.WNOHANG)
+            if done:
+                del running[child]
+                yield job.index, {0: "survived", 1: "killed"}.get(os.waitstatus_to_exitcode(status), "disk")
+            elif time.monotonic() > deadline:
+                os.kill(child, signal.SIGKILL)
+                os.waitpid(child, 0)
+                del running[child]
+                yield job.index, "disk"
+
+
+def _no_shrinking() -> None:
+    """Hypothesis's current profile without shrinking: a failure is all a mutant needs."""
+    current = hypothesis.settings()
+    phases = [p for p in current.phases if p not in (hypothesis.Phase.shrink, hypothesis.Phase.explain)]
+    hypothesis.settings.register_profile("mutant", parent=current, phases=phases, report_multiple_bugs=False)
+    hypothesis.settings.load_profile("mutant")
+
+
+def main() -> None:
+    plan = json.loads(Path(sys.argv[1]).read_text())
+    source = Path(plan["module_path"]).resolve()
+    name = ".".join(source.relative_to(Path("src").resolve()).with_suffix("").parts)
+    module = importlib.import_module(name)
+    text = source.read_text()
+    original = compile(text, str(source), "exec")
+    future = "from __future__ import annotations" in text
+    spans = annotation_spans(ast.parse(text)) if future else []
+    scratch = Path(tempfile.mkdtemp(prefix="mutation_fork_"))
+    args = plan["pytest"]
+    _silenced_collect(args, scratch)
+    began = time.monotonic()
+    found = baseline(source, args, scratch / "baseline")
+    print(f"baseline: {len(found['durations'])} tests, {time.monotonic() - began:.0f} s", flush=True)
+    failed = set(found["failed"])
+    durations = found["durations"]
+    outcomes: dict[int, str] = {}
+    jobs = []
+    for index, mutation in enumerate(plan["mutants"]):
+        job = prepare(index, mutation, module, text, original, spans, found["lines"], failed, durations)
+        if isinstance(job, Job):
+            jobs.append(job)
+        else:
+            outcomes[index] = job
+    for index, outcome in run_jobs(jobs, module, scratch, plan["parallel"]):
+        outcomes[index] = outcome
+        print(
+            f"{len(outcomes)}/{len(plan['mutants'])} {outcome} {time.monotonic() - began:.0f} s", flush=True
+        )
+    results = [{**m, "outcome": outcomes[i]} for i, m in enumerate(plan["mutants"])]
+    Path(sys.argv[2]).write_text(json.dumps({"baseline_failed": sorted(failed), "mutants": results}))
+
+
+def prepare(
+    index: int,
+    mutation: dict[str, Any],
+    module: types.ModuleType,
+    text: str,
+    original: types.CodeType,
+    spans: list[tuple[tuple[int, int], tuple[int, int]]],
+    lines: dict[str, list[str]],
+    failed: set[str],
+    durations: dict[str, float],
+) -> Job | str:
+    """The mutant's fast-path job, or its outcome when it needs no run (``incompetent``,
+    ``annotation``, ``uncovered``) or cannot be run in memory (``disk``)."""
+    begin, end = tuple(mutation["start_pos"]), tuple(mutation["end_pos"])
+    mutated_text = mutate_code(text, get_operator(mutation["operator_name"])(), mutation["occurrence"])
+    if mutated_text is None:
+        return "incompetent"
+    if any(lo <= begin and end <= hi for lo, hi in spans):
+        return "annotation"
+    try:
+        mutated = compile(mutated_text, str(module.__file__), "exec")
+    except SyntaxError:
+        return "incompetent"
+    change = changed_functions(original, mutated)
+    swaps = code_swaps(module, change[0], mutated) if change else None
+    if swaps is None or change is None:
+        return "disk"
+    module_code = mutated if change[1] else None
+    if module_code is None:
+        covering = {t for line in range(begin[0], end[0] + 1) for t in lines.get(str(line), [])}
+    else:  # a default or a constant: every test that runs the module
+        covering = {t for tests in lines.values() for t in tests}
+    tests = sorted(covering - failed, key=lambda t: durations.get(t, 0.0))
+    if not tests:
+        return "uncovered"
+    timeout = 10.0 + TIMEOUT_FACTOR * sum(durations.get(t, 0.0) for t in tests)
+    return Job(index, swaps, module_code, tests, timeout)
+
+
+def _silenced_collect(args: list[str], scratch: Path) -> None:
+    """Import the tests once in this process, quietly, so that every child starts collected."""
+    saved = os.dup(1), os.dup(2)
+    _silenced(lambda: pytest.main(["--collect-only", "-q", "-p", "no:cacheprovider", *args]))
+    os.dup2(saved[0], 1)
+    os.dup2(saved[1], 2)
+
+
+if __name__ == "__main__":
+    main()
