@@ -8,10 +8,11 @@ Not in CI.  The repository is cloned to a scratch folder and the mutants are lis
 ``cosmic-ray init`` (every operator cosmic-ray has); ``--sample N`` draws N of them at random.
 Each is then tested two ways (benchmarks/mutation_fork.py):
 
-- fast, for a change inside a function's body (most mutants): the mutated body swapped into the
-  live function in a forked child that runs only the tests that execute the mutated line (from a
-  baseline coverage run), fastest first, stopping at the first failure;
-- on disk, for the rest (module constants, defaults, class bodies, and any fast-path timeout):
+- fast, for a change inside a function's body, a default or a module constant (most mutants):
+  the mutated body swapped into the live function in a forked child that runs only the tests
+  that execute the mutated line (from a baseline coverage run), those that have killed most
+  mutants so far first, then the fastest, stopping at the first failure;
+- on disk, for the rest (class bodies, constants imported elsewhere, any fast-path timeout):
   ``cosmic-ray mutate-and-test`` writes the mutant into the clone and runs all the given tests in
   a fresh process.
 

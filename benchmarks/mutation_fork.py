@@ -5,8 +5,9 @@ hand.  The parent imports the package and collects the tests once; a baseline ch
 under coverage, recording which tests execute each line of the module and how long each takes.
 Then each mutant is compiled from cosmic-ray's mutated source and, when the change lies inside a
 function's body, applied by swapping that function's ``__code__`` (every reference to the function
-sees it) in a forked child that runs, fastest first and ``-x``, only the tests that execute the
-mutated line.  A mutant the swap cannot express (a module constant, a default, a class body) is
+sees it; a changed default or module constant is set in place too) in a forked child that runs,
+``-x``, only the tests that execute the mutated line, those that have killed most mutants so far
+first.  A mutant the swap cannot express (a class body, a constant another module imported) is
 returned as ``disk``: mutation.py tests it the slow way, on disk in a fresh process.
 
 Outcomes: ``killed`` (a test failed), ``survived`` (the covering tests pass), ``uncovered`` (no
@@ -223,7 +224,7 @@ def _differs(a: object, b: object) -> bool:
 @dataclass
 class Job:
     """One mutant for the fast path: the bodies to swap in, the mutated module code when its
-    defaults or constants changed, the tests to run (fastest first) and how long they may take."""
+    defaults or constants changed, the tests that run the mutated line and how long they may take."""
 
     index: int
     swaps: Swaps
@@ -232,9 +233,21 @@ class Job:
     timeout: float
 
 
-def start(job: Job, module: types.ModuleType, scratch: Path) -> int:
-    """Fork a child that makes the job's changes and runs its tests; its exit status is pytest's
-    (99: the change cannot be made in memory)."""
+class FirstFailure:
+    """A pytest plugin: the id of the first test that fails, written to ``path``."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def pytest_runtest_logreport(self, report: pytest.TestReport) -> None:
+        if report.failed and not self.path.exists():
+            self.path.write_text(report.nodeid)
+
+
+def start(job: Job, tests: list[str], module: types.ModuleType, scratch: Path) -> int:
+    """Fork a child that makes the job's changes and runs ``tests`` in that order, noting the
+    first failure in ``scratch``.failed; its exit status is pytest's (99: the change cannot be made
+    in memory)."""
     child = os.fork()
     if child == 0:
         if job.module_code is not None:
@@ -245,27 +258,36 @@ def start(job: Job, module: types.ModuleType, scratch: Path) -> int:
         for function, code in job.swaps:
             function.__code__ = code
         _no_shrinking()
-        status = _silenced(lambda: pytest.main([*PYTEST, "--basetemp", str(scratch), *job.tests]))
+        plugin = FirstFailure(scratch.with_suffix(".failed"))
+        status = _silenced(
+            lambda: pytest.main([*PYTEST, "--basetemp", str(scratch), *tests], plugins=[plugin])
+        )
         os._exit(int(status))
     return child
 
 
 def run_jobs(
-    jobs: list[Job], module: types.ModuleType, scratch: Path, parallel: int
+    jobs: list[Job], durations: dict[str, float], module: types.ModuleType, scratch: Path, parallel: int
 ) -> Iterator[tuple[int, str]]:
-    """``(index, killed | survived | disk)`` for each job, ``parallel`` children at a time."""
+    """``(index, killed | survived | disk)`` for each job, ``parallel`` children at a time, each
+    running first the tests that have killed most mutants so far, then the fastest."""
     waiting = list(reversed(jobs))
     running: dict[int, tuple[Job, float]] = {}
+    kills: dict[str, int] = {}
     while waiting or running:
         while waiting and len(running) < parallel:
             job = waiting.pop()
-            child = start(job, module, scratch / f"mutant{job.index}")
+            tests = sorted(job.tests, key=lambda t: (-kills.get(t, 0), durations.get(t, 0.0)))
+            child = start(job, tests, module, scratch / f"mutant{job.index}")
             running[child] = (job, time.monotonic() + job.timeout)
         time.sleep(0.01)
         for child, (job, deadline) in list(running.items()):
             done, status = os.waitpid(child, os.WNOHANG)
             if done:
                 del running[child]
+                failure = (scratch / f"mutant{job.index}").with_suffix(".failed")
+                if failure.exists():
+                    kills[failure.read_text()] = kills.get(failure.read_text(), 0) + 1
                 yield job.index, {0: "survived", 1: "killed"}.get(os.waitstatus_to_exitcode(status), "disk")
             elif time.monotonic() > deadline:
                 os.kill(child, signal.SIGKILL)
@@ -307,7 +329,7 @@ def main() -> None:
             jobs.append(job)
         else:
             outcomes[index] = job
-    for index, outcome in run_jobs(jobs, module, scratch, plan["parallel"]):
+    for index, outcome in run_jobs(jobs, durations, module, scratch, plan["parallel"]):
         outcomes[index] = outcome
         print(
             f"{len(outcomes)}/{len(plan['mutants'])} {outcome} {time.monotonic() - began:.0f} s", flush=True
@@ -348,7 +370,7 @@ def prepare(
         covering = {t for line in range(begin[0], end[0] + 1) for t in lines.get(str(line), [])}
     else:  # a default or a constant: every test that runs the module
         covering = {t for tests in lines.values() for t in tests}
-    tests = sorted(covering - failed, key=lambda t: durations.get(t, 0.0))
+    tests = sorted(covering - failed)
     if not tests:
         return "uncovered"
     timeout = 10.0 + TIMEOUT_FACTOR * sum(durations.get(t, 0.0) for t in tests)
