@@ -128,15 +128,16 @@ def _shallow(code: types.CodeType) -> tuple[object, ...]:
 
 def changed_functions(original: types.CodeType, mutated: types.CodeType) -> tuple[set[str], bool] | None:
     """The qualified names of the outermost functions whose bodies the mutation changed, and
-    whether the module's own code changed too (a constant, a default); None when a class body
-    changed or the mutation added or removed code."""
+    whether the module's own constants changed too (a default, a constant); None when a class
+    body or the module's own instructions changed (a decorator removed) or code was added or
+    removed."""
     before = {c.co_qualname: _shallow(c) for c in _codes(original)}
     after = {c.co_qualname: c for c in _codes(mutated)}
     if set(before) != set(after):
         return None
     differing = {name for name, code in after.items() if _shallow(code) != before[name]}
     classes = {c.co_qualname for c in _codes(original) if not c.co_flags & 0x02} - {"<module>"}
-    if not differing or differing & classes:
+    if not differing or differing & classes or original.co_code != mutated.co_code:
         return None
     functions = {name.split(".<locals>.")[0] for name in differing - {"<module>"}}
     return functions, "<module>" in differing
@@ -185,7 +186,8 @@ def module_changes(module: types.ModuleType, mutated: types.CodeType) -> dict[st
     """Run the mutated module in a namespace of its own (in the child) and make the live module
     match it: every function's defaults, and the module's changed constants, set in place.  None
     when a changed constant is also bound in another module (``from x import C``: the mutant would
-    not reach it there)."""
+    not reach it there) or a class came out different (``frozen=True`` flipped: its dataclass
+    parameters)."""
     namespace: dict[str, object] = {"__name__": module.__name__, "__package__": module.__package__}
     namespace["__file__"] = module.__file__
     exec(mutated, namespace)  # noqa: S102 — the mutant under test, in the forked child
@@ -203,6 +205,12 @@ def module_changes(module: types.ModuleType, mutated: types.CodeType) -> dict[st
         and value is not live[key]
         and _differs(value, live[key])
     }
+    if any(
+        _class_shape(namespace[key]) != _class_shape(value)
+        for key, value in live.items()
+        if isinstance(value, type) and isinstance(namespace.get(key), type)
+    ):
+        return None
     others = [
         vars(other)
         for name, other in list(sys.modules.items())
@@ -211,6 +219,12 @@ def module_changes(module: types.ModuleType, mutated: types.CodeType) -> dict[st
     if any(namespace.get(key) is live[key] for namespace in others for key in changed):
         return None
     return changed
+
+
+def _class_shape(cls: type) -> tuple[object, ...]:
+    """What a module-level mutation can change in a class: its members' names and its dataclass
+    parameters."""
+    return tuple(sorted(vars(cls))), repr(getattr(cls, "__dataclass_params__", None))
 
 
 def _differs(a: object, b: object) -> bool:
