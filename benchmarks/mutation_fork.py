@@ -25,7 +25,6 @@ import json
 import os
 import signal
 import sys
-import tempfile
 import time
 import types
 from collections.abc import Iterator
@@ -327,7 +326,8 @@ def main() -> None:
     original = compile(text, str(source), "exec")
     future = "from __future__ import annotations" in text
     spans = annotation_spans(ast.parse(text)) if future else []
-    scratch = Path(tempfile.mkdtemp(prefix="mutation_fork_"))
+    scratch = Path(sys.argv[1]).resolve().parent / "mutation_fork"  # removed with the clone
+    scratch.mkdir(exist_ok=True)
     args = plan["pytest"]
     _silenced_collect(args, scratch)
     began = time.monotonic()
