@@ -365,7 +365,13 @@ BAD_MACHINES = [
 
 
 BAD_CYCLES = [
-    ("period = 4.8", "period = -1", "period"),
+    ("period = 4.8", "period = -1", "period = -1: must be > 0"),
+    ("period = 4.8", "period = inf", "period = inf: must be a finite number (s)"),
+    ("period = 4.8", 'period = "long"', "period = 'long': must be a finite number (s)"),
+    ("duty = 4000.0", "duty = true", "duty = True: must be a finite number (h per year)"),
+    ("duty = 4000.0", "duty = -0.5", "duty = -0.5: must be >= 0 (h per year)"),
+    ('name = "Cartesian gantry, pick and place"', 'name = "  "', "name = '  ': required"),
+    ('name = "Cartesian gantry, pick and place"', "name = 5", "name = 5: required"),
     ("period = 4.8", "period = 3.0", "move[7].start = 3.8"),  # the program's last move passes the period
     ('start = 2.2\nafter = ["z_place_up"]', 'start = 2.0\nafter = ["z_place_up"]', "move[4].start = 2.0"),
     ('axis = "x"', 'axis = "w"', "move[0].axis"),
@@ -507,11 +513,13 @@ def test_the_loader_takes_what_is_allowed(tmp_path: Path) -> None:
         1,
     )
     edge = edge.replace("start = 0.0                      # s", "start = 0.0\nlatest = 4.0", 1)
+    edge = edge.replace("duty = 4000.0", "duty = 0.5", 1)
     assert edge != text
     path = tmp_path / "edge.toml"
     path.write_text(edge)
     cycle = load_machine_cycle(path)
     assert cycle.moves[0].bounds == (0.6, 0.8) and cycle.moves[0].latest == 4.0
+    assert cycle.duty_hours == 0.5  # h per year: any non-negative number
     head, first = text.split("[[move]]")[:2]
     many = head + "".join("[[move]]" + first.replace('name = "x_out"', f'name = "m{k}"') for k in range(33))
     path.write_text(many)
