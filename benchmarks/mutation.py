@@ -12,11 +12,11 @@ Each is then tested two ways (benchmarks/mutation_fork.py):
   the mutated body swapped into the live function in a forked child that runs only the tests
   that execute the mutated line (from a baseline coverage run), those that have killed most
   mutants so far first, then the fastest, stopping at the first failure;
-- on disk, for the rest (class bodies, constants imported elsewhere, any fast-path timeout):
+- on disk, for the rest (class bodies, constants imported elsewhere, a pytest error):
   ``cosmic-ray mutate-and-test`` writes the mutant into the clone and runs all the given tests in
   a fresh process.
 
-Killed when a test fails (or, on disk, times out), survived when the tests pass, uncovered when no
+Killed when a test fails or times out (a loop), survived when the tests pass, uncovered when no
 test executes the line, incompetent when the mutant does not compile; mutations inside
 annotations are counted apart (never evaluated under ``from __future__ import annotations``).
 Tests that run the package in a subprocess (the CLI, the FMUs) see the mutant only on disk, so
@@ -147,15 +147,15 @@ def report(
 ) -> None:
     """The score (killed of the mutants tested: annotations and incompetent ones left out) and
     one line per survivor and uncovered mutant."""
-    count = {
-        kind: outcomes.count(kind)
-        for kind in ("killed", "survived", "uncovered", "annotation", "incompetent")
-    }
+    kinds = ("killed", "timeout", "survived", "uncovered", "annotation", "incompetent")
+    count = {kind: outcomes.count(kind) for kind in kinds}
+    count["killed"] += count["timeout"]
     tested = count["killed"] + count["survived"] + count["uncovered"]
     drawn = f"{len(chosen)} of {listed} drawn, seed {seed}" if seed is not None else f"all {listed}"
     print(
         f"{module}: {count['killed']} killed of {tested} mutants tested ({drawn}; "
-        f"{count['annotation']} in annotations, {count['incompetent']} incompetent)"
+        f"{count['timeout']} of the kills by timeout, {count['annotation']} in annotations, "
+        f"{count['incompetent']} incompetent)"
     )
     if tested:
         print(f"score: {100.0 * count['killed'] / tested:.1f} %")

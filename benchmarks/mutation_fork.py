@@ -13,8 +13,10 @@ returned as ``disk``: mutation.py tests it the slow way, on disk in a fresh proc
 Outcomes: ``killed`` (a test failed), ``survived`` (the covering tests pass), ``uncovered`` (no
 test executes the line: survived without a run), ``annotation`` (the mutation is inside an
 annotation, never evaluated under ``from __future__ import annotations``), ``incompetent`` (the
-mutated source does not compile) and ``disk``.  A timeout or a pytest error in the fast path is
-also ``disk``, so a hang caused by forking is never counted as a kill.
+mutated source does not compile), ``timeout`` (the tests ran longer than TIMEOUT_FACTOR times
+their baseline plus 10 s: a mutant that loops, counted killed as cosmic-ray counts it) and
+``disk``.  A pytest error other than a failure (an internal error, an interrupted session) in
+the fast path is also ``disk``.
 """
 
 from __future__ import annotations
@@ -282,7 +284,7 @@ def start(job: Job, tests: list[str], module: types.ModuleType, scratch: Path) -
 def run_jobs(
     jobs: list[Job], durations: dict[str, float], module: types.ModuleType, scratch: Path, parallel: int
 ) -> Iterator[tuple[int, str]]:
-    """``(index, killed | survived | disk)`` for each job, ``parallel`` children at a time, each
+    """``(index, killed | survived | timeout | disk)`` for each job, ``parallel`` children at a time, each
     running first the tests that have killed most mutants so far, then the fastest."""
     waiting = list(reversed(jobs))
     running: dict[int, tuple[Job, float]] = {}
@@ -306,7 +308,7 @@ def run_jobs(
                 os.kill(child, signal.SIGKILL)
                 os.waitpid(child, 0)
                 del running[child]
-                yield job.index, "disk"
+                yield job.index, "timeout"
 
 
 def _no_shrinking() -> None:
