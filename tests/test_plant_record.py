@@ -99,3 +99,79 @@ def test_gear_refuses_incline(tmp_path: Path) -> None:
     text = GOOD.replace('kind = "belt"', 'kind = "gear"').replace("mass = 10.0", "inertia = 0.1")
     with pytest.raises(PlantRecordError, match="load.incline = 0.5: linear axes only"):
         load_plant(write(tmp_path, text))
+
+
+DATASHEET = GOOD.replace(
+    "torque_constant = 0.5\nback_emf_constant = 0.5\nresistance = 1.0",
+    "torque_constant_rms = 1.4\nback_emf_line_krpm = 90.0",
+)
+
+
+@pytest.mark.parametrize(
+    ("text", "old", "new", "expected"),
+    [
+        (GOOD, "inertia = 1e-3\n", "", "motor.inertia = None: required (kg m^2)"),
+        (GOOD, "inertia = 1e-3", "inertia = 0", "motor.inertia = 0: must be > 0 (kg m^2)"),
+        (GOOD, "inertia = 1e-3", "inertia = -0.5", "motor.inertia = -0.5: must be > 0 (kg m^2)"),
+        (GOOD, "coulomb = 5.0\n", "", "friction.coulomb = None: required (N or N m)"),
+        (GOOD, "viscous = 1.0\n", "", "friction.viscous = None: required (N s/m or N m s/rad)"),
+        (GOOD, "coulomb = 5.0\nviscous = 1.0\n", "", "friction.coulomb = None: required (N or N m)"),
+        (GOOD, "resistance = 1.0\n", "", "motor.resistance = None: required (ohm), or the datasheet form"),
+        (GOOD, "[motor]\n", '[motor]\nkind = "x"\n', "motor.kind = 'x': unknown key"),
+        (GOOD, 'name = "test axis"', 'name = ""', "name = '': required, a non-empty string"),
+        (GOOD, "incline = 0.5", "incline = 1.6", "load.incline = 1.6: must be in [-pi/2, pi/2] (rad)"),
+        (GOOD, "ratio = 0.01", "ratio = 0.01\nefficiency = -0.5", "efficiency = -0.5: must be in (0, 1]"),
+        (GOOD, "ratio = 0.01", "ratio = 0.01\nefficiency = 1.5", "efficiency = 1.5: must be in (0, 1] (1)"),
+        (
+            GOOD.replace('kind = "belt"', 'kind = "screw"'),
+            "ratio = 0.01",
+            "",
+            "transmission.lead = None: required for a screw (m per revolution)",
+        ),
+        (
+            GOOD,
+            "torque_constant = 0.5\nback_emf_constant = 0.5",
+            "torque_constant_rms = 1.4\ntorque_constant = 0.5\nback_emf_constant = 0.6",
+            "motor.torque_constant = 0.5: give the datasheet form",
+        ),
+        (
+            DATASHEET,  # two of the datasheet's three keys
+            "[motor]",
+            "[motor]",
+            "motor.resistance_line = None: required with motor.torque_constant_rms (datasheet form)",
+        ),
+        (GOOD, "[friction]", "[dc_bus]\nexternal = 1\n[friction]", "dc_bus.external = 1: set by a machine's"),
+        (GOOD, "[friction]", "[drive]\ninverter_efficiency = true\n[friction]", "= True: must be a finite"),
+        (GOOD, "[friction]", '[drive]\ninverter_efficiency = "x"\n[friction]', "= 'x': must be a finite"),
+    ],
+)
+def test_malformed_record_messages_in_full(
+    tmp_path: Path, text: str, old: str, new: str, expected: str
+) -> None:
+    """The whole reason, its bound and its unit: each rule of the record schema by its own message."""
+    assert old in text
+    with pytest.raises(PlantRecordError) as error:
+        load_plant(write(tmp_path, text.replace(old, new, 1)))
+    assert expected in str(error.value)
+
+
+def test_an_unknown_drive_key_lists_the_keys_its_table_takes(tmp_path: Path) -> None:
+    path = write(tmp_path, GOOD.replace("[friction]", "[drive]\nvoltage = 1.0\n[friction]"))
+    with pytest.raises(PlantRecordError) as error:
+        load_plant(path)
+    message = str(error.value)
+    assert "drive.voltage = 1.0: unknown key; [drive] takes " in message
+    assert "inverter_efficiency" in message and "drive.inverter_efficiency" not in message
+
+
+def test_a_record_takes_each_bound_it_names(tmp_path: Path) -> None:
+    """The edges the rules allow: zero friction, a lossless transmission (efficiency = 1), a
+    negative incline below pi/2 in size, a fractional positive value."""
+    text = GOOD.replace("coulomb = 5.0", "coulomb = 0.0").replace("viscous = 1.0", "viscous = 0")
+    text = text.replace("incline = 0.5", "incline = -1.5").replace(
+        "ratio = 0.01", "ratio = 0.01\nefficiency = 1.0"
+    )
+    plant = load_plant(write(tmp_path, text.replace("inertia = 1e-3", "inertia = 0.5")))
+    assert plant.friction.coulomb == 0.0 and plant.friction.viscous == 0.0
+    assert plant.transmission.efficiency == 1.0 and plant.motor.inertia == 0.5
+    assert plant.load.incline == -1.5

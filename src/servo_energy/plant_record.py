@@ -202,11 +202,7 @@ def _load(kind: str, load: dict[str, float], where: str) -> Load:
         )
     if load_key not in load:
         raise PlantRecordError(where, f"load.{load_key}", None, f"required for a {kind}")
-    refused = ("unbalance", "unbalance_angle") if linear else ("incline",)
-    for key in refused:
-        if key in load:
-            scope = "a gear only (a rotary load)" if linear else "linear axes only (belt, screw, rack)"
-            raise PlantRecordError(where, f"load.{key}", load[key], scope)
+    # an incline on a gear, an unbalance on a linear axis: refused by the drivetrain (_check_composes)
     return Load(
         mass_or_inertia=load[load_key],
         incline=load.get("incline", 0.0),
@@ -224,11 +220,11 @@ def _drive(tables: Mapping[str, Mapping[str, Any]], where: str) -> tuple[tuple[s
     for table in _DRIVE_TABLES:
         for key, value in tables[table].items():
             field = f"{table}.{key}"
-            parameter = known.get(field) if field != "dc_bus.external" else None
             if field == "dc_bus.external":
                 raise PlantRecordError(
                     where, field, value, "set by a machine's co-simulation, not in a record"
                 )
+            parameter = known.get(field)
             if parameter is None:
                 legal = ", ".join(n.split(".", 1)[1] for n in known if n.startswith(table + "."))
                 raise PlantRecordError(where, field, value, f"unknown key; [{table}] takes {legal}")
