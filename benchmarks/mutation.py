@@ -108,6 +108,9 @@ def main() -> None:
     )
     parser.add_argument("--sample", type=int, help="test N mutants drawn at random (default: all)")
     parser.add_argument("--seed", type=int, default=1, help="the draw's seed")
+    parser.add_argument(
+        "--lines", help="only the mutants on these lines, e.g. 233,285 (check that a new test kills them)"
+    )
     parser.add_argument("--parallel", type=int, default=2, help="fast-path children at a time (default 2)")
     parser.add_argument("--json", type=Path, help="write every mutant and its outcome here")
     args = parser.parse_args()
@@ -120,6 +123,9 @@ def main() -> None:
         command = f"env CI=true PYTHONPATH={work / 'src'} {sys.executable} -m pytest {PYTEST} {args.pytest}"
         found = mutants(work, args.module, command)
         found.sort(key=lambda m: (m["start_pos"], m["operator_name"], m["occurrence"]))  # type: ignore[arg-type]
+        if args.lines:
+            wanted = {int(line) for line in args.lines.split(",")}
+            found = [m for m in found if m["start_pos"][0] in wanted]  # type: ignore[index]
         chosen = (
             found
             if args.sample is None
