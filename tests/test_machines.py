@@ -348,6 +348,7 @@ def test_the_shipped_gantry() -> None:
     assert np.all(shortest_durations(cycle) <= cycle.programmed.durations + 1e-12)
 
 
+X_AXIS = 'name = "x"\nplant = "cartesian_axis.toml"\ninverter_efficiency = 0.97'
 BAD_MACHINES = [
     ("[[axis]]", "[[axes]]", "axes"),
     ('supply = "rectifier"', 'supply = "solar"', "dc_bus.supply"),
@@ -361,6 +362,29 @@ BAD_MACHINES = [
         "axis[0].inverter_efficiency",
     ),
     ("mass = 20.0", "mass = -20.0", "load.mass"),
+    ('name = "Cartesian gantry: X, Y and Z on one DC bus"', 'name = ""', "name = '': required"),
+    ('name = "x"', 'name = "x y"', "axis[0].name = 'x y': required: an identifier"),
+    ('name = "x"', "name = 5", "axis[0].name = 5: required: an identifier"),
+    ('plant = "cartesian_axis.toml"', "plant = ''", "axis[0].plant = '': required: a plant record's path"),
+    ('plant = "cartesian_axis.toml"', "plant = 5", "axis[0].plant = 5: required: a plant record's path"),
+    *[
+        (
+            X_AXIS,
+            X_AXIS.replace("0.97", bad),
+            f"axis[0].inverter_efficiency = {shown}: must be in (0, 1] (1)",
+        )
+        for bad, shown in (("0", "0"), ("-0.5", "-0.5"), ("true", "True"), ('"x"', "'x'"))
+    ],
+    ("capacitance = 5.5e-4", "capacitance = true", "dc_bus.capacitance = True: must be a finite number (F)"),
+    ('supply = "rectifier"', 'supply = "rectifier"\nsupply_efficiency = 0.9', "only a regenerative supply"),
+    *[
+        (
+            'supply = "rectifier"',
+            f'supply = "regenerative"\nsupply_efficiency = {bad}',
+            f"dc_bus.supply_efficiency = {shown}: must be in (0, 1] (1)",
+        )
+        for bad, shown in (("0", "0"), ("-0.5", "-0.5"), ("1.5", "1.5"), ("true", "True"), ('"x"', "'x'"))
+    ],
 ]
 
 
@@ -420,6 +444,47 @@ def test_bad_records_name_the_field(
         loader(path)
     message = str(raised.value)
     assert field in message and "\n" not in message
+
+
+def _gantry_text(tmp_path: Path) -> str:
+    """The shipped gantry's record with its plant paths made absolute (to load from ``tmp_path``)."""
+    return GANTRY.read_text().replace('plant = "', f'plant = "{ROOT / "plants"}/')
+
+
+def test_a_machine_takes_one_to_eight_axes(tmp_path: Path) -> None:
+    """The bounds of [[axis]]: 8 axes load, 9 and none do not, each refusal naming the bound."""
+    text = _gantry_text(tmp_path)
+    head, x_axis, rest = text.split("[[axis]]", 2)
+    axes = [x_axis.replace('name = "x"', f'name = "axis_{k}"') for k in range(9)]
+    bus = "[dc_bus]" + rest.split("[dc_bus]")[1]
+    path = tmp_path / "machine.toml"
+    path.write_text(head + "".join("[[axis]]" + a for a in axes[:8]) + bus)
+    machine = load_machine(path)
+    assert len(machine.axes) == 8
+    assert machine.index("axis_" + str(len(machine.axes) - 1)) == 7  # a name built at run time
+    for count, axis_tables in (
+        (9, "".join("[[axis]]" + a for a in axes)),
+        (0, "axis = []\n"),
+        (5, "axis = 5\n"),
+    ):
+        path.write_text(head + axis_tables + bus)
+        with pytest.raises(MachineRecordError) as raised:
+            load_machine(path)
+        assert f"[[axis]] = {count}: required: 1 to 8 axis tables" in str(raised.value)
+
+
+def test_the_supplies_edges(tmp_path: Path) -> None:
+    """A regenerative supply with an efficiency of 1 and inverters of 1 load; it stores nothing to
+    recover later (its returned power goes to the grid), a rectifier its capacitor's window."""
+    text = _gantry_text(tmp_path).replace("inverter_efficiency = 0.97", "inverter_efficiency = 1.0", 1)
+    path = tmp_path / "machine.toml"
+    path.write_text(text.replace('supply = "rectifier"', 'supply = "regenerative"\nsupply_efficiency = 1.0'))
+    machine = load_machine(path)
+    assert machine.bus.supply == "regenerative" and machine.bus.supply_efficiency == 1.0
+    assert machine.axes[0].inverter_efficiency == 1.0
+    assert machine.bus.storable_energy == 0.0
+    path.write_text(text)
+    assert load_machine(path).bus.storable_energy == pytest.approx(0.5 * 5.5e-4 * (673.0**2 - 540.0**2))
 
 
 def cli(*args: str) -> subprocess.CompletedProcess[str]:
