@@ -452,7 +452,8 @@ def _gantry_text(tmp_path: Path) -> str:
 
 
 def test_a_machine_takes_one_to_eight_axes(tmp_path: Path) -> None:
-    """The bounds of [[axis]]: 8 axes load, 9 and none do not, each refusal naming the bound."""
+    """The bounds of [[axis]]: 1 and 8 axes load, 9, none and a non-list do not, each refusal
+    naming the bound."""
     text = _gantry_text(tmp_path)
     head, x_axis, rest = text.split("[[axis]]", 2)
     axes = [x_axis.replace('name = "x"', f'name = "axis_{k}"') for k in range(9)]
@@ -461,6 +462,10 @@ def test_a_machine_takes_one_to_eight_axes(tmp_path: Path) -> None:
     path.write_text(head + "".join("[[axis]]" + a for a in axes[:8]) + bus)
     machine = load_machine(path)
     assert len(machine.axes) == 8
+    path.write_text(head + "[[axis]]" + axes[0] + bus)
+    assert [a.name for a in load_machine(path).axes] == ["axis_0"]
+    path.write_text(head + "".join("[[axis]]" + a for a in axes[:8]) + bus)
+    machine = load_machine(path)
     assert machine.index("axis_" + str(len(machine.axes) - 1)) == 7  # a name built at run time
     for count, axis_tables in (
         (9, "".join("[[axis]]" + a for a in axes)),
