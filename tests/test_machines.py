@@ -489,7 +489,9 @@ def test_the_supplies_edges(tmp_path: Path) -> None:
     assert machine.axes[0].inverter_efficiency == 1.0
     assert machine.bus.storable_energy == 0.0
     path.write_text(text)
-    assert load_machine(path).bus.storable_energy == pytest.approx(0.5 * 5.5e-4 * (673.0**2 - 540.0**2))
+    rectifier = load_machine(path).bus
+    assert rectifier.storable_energy == pytest.approx(0.5 * 5.5e-4 * (673.0**2 - 540.0**2))
+    assert MachineBus(rectifier.supply, rectifier.bus).supply_efficiency == 1.0  # the default: lossless
 
 
 def cli(*args: str) -> subprocess.CompletedProcess[str]:
