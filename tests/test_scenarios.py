@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from servo_energy.errors import ScenarioError
+from servo_energy.errors import InputError, ScenarioError
 from servo_energy.machine_cycle import is_machine_cycle
-from servo_energy.scenario import load_scenario
+from servo_energy.scenario import MAX_STEPS, load_scenario
 
 GOOD = (ROOT / "scenarios" / "cartesian_trapezoidal_test_T.toml").read_text()
 
@@ -86,6 +86,107 @@ def test_bad_scenarios_name_file_key_and_value(tmp_path: Path, old: str, new: st
         load_scenario(path)
     message = str(error.value)
     assert message.startswith(str(path)) and f"{field} = " in message and "\n" not in message
+
+
+GRID = (
+    "start = 0.7                           # s\n"
+    "stop = 2.0                            # s\n"
+    "step = 0.1                            # s"
+)
+T1_SWEEP = (ROOT / "scenarios" / "cartesian_trapezoidal_test_t1.toml").read_text()
+
+
+@pytest.mark.parametrize(
+    ("text", "old", "new", "expected"),
+    [
+        (GOOD, "round_trips = 10", "round_trips = 1.5", "motion.round_trips = 1.5: must be an integer >= 1"),
+        (GOOD, "round_trips = 10", "round_trips = true", "motion.round_trips = True: must be an integer"),
+        (GOOD, "distance = 0.25", "distance = 0", "motion.distance = 0: must be > 0 (m or rad)"),
+        (GOOD, "t1_ratio = 0.3333333333333333", "t1_ratio = 0", "motion.t1_ratio = 0: must be > 0 (1)"),
+        (GOOD, "step = 0.001", "step = 0.08", "cosim.step = 0.08: must be <= T / 10 = 0.07 s"),
+        (GOOD, 'plant = "../plants/cartesian_axis.toml"', "plant = ''", "plant = '': required: path"),
+        (GOOD, 'plant = "../plants/cartesian_axis.toml"', "plant = 5", "plant = 5: required: path"),
+        (GOOD, GRID, "values = []", "sweep.values = []: must be a non-empty list of times (s)"),
+        (GOOD, GRID, "values = 5", "sweep.values = 5: must be a non-empty list of times (s)"),
+        (GOOD, GRID, "values = [" + "1.0, " * 10_001 + "]", "'10001 values': at most 10000 points"),
+        (GOOD, GRID, "start = 1.0\nstop = 11.0\nstep = 0.001", "gives 10001 points (more than 10000)"),
+        (GOOD, "optimum = 1.37", "optimum = 0", "paper.optimum = 0: must be > 0 (s or J)"),
+        (T1_SWEEP, "\nT = 1.0", "\nT = 0", "motion.T = 0: must be > 0 (s)"),
+        (T1_SWEEP, "stop = 0.5", "stop = 0.6", "sweep.values = 0.525: t1 = t3 must be <= T/2 = 0.5 s"),
+    ],
+)
+def test_bad_scenarios_in_full(tmp_path: Path, text: str, old: str, new: str, expected: str) -> None:
+    """The whole reason, its bound and its unit, for each rule of the scenario schema."""
+    assert old in text, old
+    with pytest.raises(ScenarioError) as error:
+        load_scenario(write(tmp_path, text.replace(old, new, 1)))
+    assert expected in str(error.value)
+
+
+def test_a_scenario_in_numbers(tmp_path: Path) -> None:
+    """Test T's points, cycles and steps by hand: 14 T from 0.7 s, t1 = t3 = T/3, 10 round trips of
+    2 (T + 0.2 s) at 1 ms; Test t1's at T = 1 s; the bound on round trips at MAX_STEPS."""
+    scenario = load_scenario(write(tmp_path, GOOD))
+    first = scenario.points()[0]
+    assert (first.varied, first.duration, first.label) == ("T", 0.7, "T=0.7")
+    assert first.t1 == first.t3 == pytest.approx(0.7 / 3.0)
+    cycle = scenario.cycle(first)
+    assert cycle.t1 == cycle.t3 == pytest.approx(0.7 / 3.0) and cycle.dwell == 0.2 and cycle.round_trips == 10
+    assert scenario.steps_per_point() == 10 * 2 * 2200  # the longest point, T = 2.0 s
+    assert scenario.with_round_trips(3).steps_per_point() == 3 * 2 * 2200
+    assert scenario.paper == {
+        "optimum": 1.37,
+        "energy": 137.9,
+        "experimental_optimum": 1.4,
+        "experimental_energy": 139.0,
+    }
+    most = MAX_STEPS // 4400
+    assert scenario.with_round_trips(most).round_trips == most
+    with pytest.raises(
+        InputError, match=f"--round-trips = {most + 1}: gives {(most + 1) * 4400} steps per point"
+    ):
+        scenario.with_round_trips(most + 1)
+    with pytest.raises(InputError, match="--round-trips = 0: must be >= 1"):
+        scenario.with_round_trips(0)
+    t1_sweep = load_scenario(write(tmp_path, T1_SWEEP))
+    point = t1_sweep.points()[1]
+    assert (point.varied, point.duration, point.label) == ("t1", 1.0, f"t1={point.t1:.6g}")
+    assert t1_sweep.cycle(point).t1 == t1_sweep.cycle(point).t3 == point.t1 > 0.25
+    no_ramp = (
+        GOOD.replace('profile = "trapezoidal"', 'profile = "poly345"')
+        .replace("t1_ratio = 0.3333333333333333", "dwell_extra = 0", 1)
+        .replace("dwell_extra = 0", "")
+    )
+    polynomial = load_scenario(write(tmp_path, no_ramp))
+    assert polynomial.points()[0].t1 is None and polynomial.cycle(polynomial.points()[0]).t1 == 0.0
+
+
+def test_a_scenario_takes_each_bound_it_names(tmp_path: Path) -> None:
+    """Defaults (one round trip, no dwell, a 1 ms step without [cosim]) and the edges each rule
+    allows: t1_ratio = 0.5, one point (stop = start), 10 000 points, t1 = T/2, a step of exactly
+    T/10, steps per point exactly MAX_STEPS."""
+    text = GOOD.replace("round_trips = 10\n", "").replace("dwell = 0.2  ", "  ").replace("dwell = 0.2", "")
+    text = text.replace("t1_ratio = 0.3333333333333333", "t1_ratio = 0.5")
+    text = text[: text.index("[cosim]")] + text[text.index("[paper]") :]
+    scenario = load_scenario(write(tmp_path, text))
+    assert scenario.round_trips == 1 and scenario.dwell == 0.0 and scenario.step == 1e-3
+    assert scenario.points()[0].t1 == pytest.approx(0.35)
+    one = load_scenario(write(tmp_path, GOOD.replace("stop = 2.0", "stop = 0.7")))
+    assert one.values == (0.7,)
+    many = load_scenario(write(tmp_path, GOOD.replace(GRID, "start = 1.0\nstop = 10.999\nstep = 0.001")))
+    assert len(many.values) == 10_000 and many.values[-1] == 10.999
+    listed = load_scenario(write(tmp_path, GOOD.replace(GRID, "values = [" + "1.0, " * 10_000 + "]")))
+    assert len(listed.values) == 10_000
+    edge = load_scenario(
+        write(tmp_path, GOOD.replace(GRID, "values = [0.5, 1.0]").replace("step = 0.001", "step = 0.05"))
+    )
+    assert edge.step == 0.05  # exactly T/10
+    half = load_scenario(write(tmp_path, T1_SWEEP.replace("step = 0.001", "step = 0.1")))
+    assert max(half.values) == 0.5 and half.step == 0.1  # t1 = T/2, and the step bound is T's, not t1's
+    full = GOOD.replace(GRID, "values = [2.3]").replace("round_trips = 10", "round_trips = 2000")
+    assert load_scenario(write(tmp_path, full)).steps_per_point() == MAX_STEPS
+    with pytest.raises(ScenarioError, match="at most 10000000"):
+        load_scenario(write(tmp_path, full.replace("round_trips = 2000", "round_trips = 2001")))
 
 
 def cli(*args: str) -> subprocess.CompletedProcess[str]:
