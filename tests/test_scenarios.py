@@ -5,15 +5,17 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from conftest import ROOT
+from servo_energy.drive.parameters import MAX_SUBSTEPS
 from servo_energy.errors import InputError, ScenarioError
 from servo_energy.machine_cycle import is_machine_cycle
-from servo_energy.scenario import MAX_STEPS, load_scenario
+from servo_energy.scenario import MAX_STEPS, Scenario, load_scenario
 
 GOOD = (ROOT / "scenarios" / "cartesian_trapezoidal_test_T.toml").read_text()
 
@@ -112,11 +114,23 @@ T1_SWEEP = (ROOT / "scenarios" / "cartesian_trapezoidal_test_t1.toml").read_text
         (GOOD, GRID, "start = 1.0\nstop = 11.0\nstep = 0.001", "gives 10001 points (more than 10000)"),
         (GOOD, "optimum = 1.37", "optimum = 0", "paper.optimum = 0: must be > 0 (s or J)"),
         (T1_SWEEP, "\nT = 1.0", "\nT = 0", "motion.T = 0: must be > 0 (s)"),
+        (GOOD, "step = 0.001", "step = 0.075", "cosim.step = 0.075: must be <= T / 10 = 0.07 s"),
+        (GOOD, GRID, "values = [0.0, 1.0]", "sweep.values = 0.0: must be > 0 (s)"),
+        (GOOD, "start = 0.7", "start = 0", "sweep.start = 0: must be > 0 (s)"),
+        (GOOD, "[motion]", "[cosim.motion]", "[motion] = None: required table is missing"),
+        (GOOD, "[sweep]", "[cosim.sweep]", "[sweep] = None: required table is missing"),
+        (
+            GOOD,
+            "[cosim]",
+            '[parameters]\n"drive.substep" = ' + repr(1e-3 / (MAX_SUBSTEPS + 0.6)) + "\n[cosim]",
+            f"would need more than {MAX_SUBSTEPS} sub-steps per step",
+        ),
         (T1_SWEEP, "stop = 0.5", "stop = 0.6", "sweep.values = 0.525: t1 = t3 must be <= T/2 = 0.5 s"),
     ],
 )
 def test_bad_scenarios_in_full(tmp_path: Path, text: str, old: str, new: str, expected: str) -> None:
-    """The whole reason, its bound and its unit, for each rule of the scenario schema."""
+    """The whole reason, its bound and its unit, for each rule of the scenario schema (a missing
+    table written as a subtable of [cosim], so that no unknown key is named first)."""
     assert old in text, old
     with pytest.raises(ScenarioError) as error:
         load_scenario(write(tmp_path, text.replace(old, new, 1)))
@@ -148,6 +162,9 @@ def test_a_scenario_in_numbers(tmp_path: Path) -> None:
         scenario.with_round_trips(most + 1)
     with pytest.raises(InputError, match="--round-trips = 0: must be >= 1"):
         scenario.with_round_trips(0)
+    assert scenario.with_round_trips(1).steps_per_point() == 2 * 2200
+    kept = {f.name: getattr(scenario, f.name) for f in fields(Scenario) if f.name != "step"}
+    assert Scenario(**kept).step == 1e-3  # the default: the rig's 1 kHz
     t1_sweep = load_scenario(write(tmp_path, T1_SWEEP))
     point = t1_sweep.points()[1]
     assert (point.varied, point.duration, point.label) == ("t1", 1.0, f"t1={point.t1:.6g}")
@@ -158,7 +175,8 @@ def test_a_scenario_in_numbers(tmp_path: Path) -> None:
         .replace("dwell_extra = 0", "")
     )
     polynomial = load_scenario(write(tmp_path, no_ramp))
-    assert polynomial.points()[0].t1 is None and polynomial.cycle(polynomial.points()[0]).t1 == 0.0
+    assert polynomial.points()[0].t1 is None
+    assert polynomial.cycle(polynomial.points()[0]).t1 == polynomial.cycle(polynomial.points()[0]).t3 == 0.0
 
 
 def test_a_scenario_takes_each_bound_it_names(tmp_path: Path) -> None:
@@ -184,7 +202,10 @@ def test_a_scenario_takes_each_bound_it_names(tmp_path: Path) -> None:
     half = load_scenario(write(tmp_path, T1_SWEEP.replace("step = 0.001", "step = 0.1")))
     assert max(half.values) == 0.5 and half.step == 0.1  # t1 = T/2, and the step bound is T's, not t1's
     full = GOOD.replace(GRID, "values = [2.3]").replace("round_trips = 10", "round_trips = 2000")
-    assert load_scenario(write(tmp_path, full)).steps_per_point() == MAX_STEPS
+    at_most = load_scenario(write(tmp_path, full))
+    assert at_most.steps_per_point() == MAX_STEPS and at_most.with_round_trips(2000).round_trips == 2000
+    substeps = '[parameters]\n"drive.substep" = 1e-9\n[cosim]'
+    assert load_scenario(write(tmp_path, GOOD.replace("[cosim]", substeps))).step == 1e-3  # 10^6 sub-steps
     with pytest.raises(ScenarioError, match="at most 10000000"):
         load_scenario(write(tmp_path, full.replace("round_trips = 2000", "round_trips = 2001")))
 
@@ -260,3 +281,11 @@ def test_export_ssp_cli(tmp_path: Path, fmus: Path) -> None:
     assert target.is_file()
     bad = cli("export-ssp", "scenarios/bench_planetary_test_t1.toml", "-o", str(target), "--point", "99")
     assert bad.returncode == 2 and "--point = 99" in bad.stderr
+
+
+def test_a_scenario_names_a_broken_plant_record(tmp_path: Path) -> None:
+    broken = tmp_path / "broken.toml"
+    broken.write_text((ROOT / "plants" / "cartesian_axis.toml").read_text().replace("[motor]", "[motors]"))
+    text = GOOD.replace('plant = "../plants/cartesian_axis.toml"', f'plant = "{broken}"')
+    with pytest.raises(ScenarioError, match=r"plant = '.*broken.toml': is not a valid plant record \("):
+        load_scenario(write(tmp_path, text))
