@@ -92,11 +92,18 @@ def baseline(source: Path, args: list[str], scratch: Path) -> dict[str, Any]:
 
 
 def _silenced(run: Any) -> Any:
-    """``run()`` with this process's stdout and stderr sent to /dev/null."""
+    """``run()`` with this process's stdout and stderr sent to /dev/null, then restored."""
+    saved = os.dup(1), os.dup(2)
     null = os.open(os.devnull, os.O_WRONLY)
     os.dup2(null, 1)
     os.dup2(null, 2)
-    return run()
+    try:
+        return run()
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in (null, *saved):
+            os.close(fd)
 
 
 def annotation_spans(tree: ast.AST) -> list[tuple[tuple[int, int], tuple[int, int]]]:
@@ -248,6 +255,11 @@ class Job:
     timeout: float
 
 
+def first_failure(scratch: Path, job: Job) -> Path:
+    """Where a job's child writes the id of its first failing test."""
+    return scratch / f"mutant{job.index}.failed"
+
+
 class FirstFailure:
     """A pytest plugin: the id of the first test that fails, written to ``path``."""
 
@@ -260,9 +272,9 @@ class FirstFailure:
 
 
 def start(job: Job, tests: list[str], module: types.ModuleType, scratch: Path) -> int:
-    """Fork a child that makes the job's changes and runs ``tests`` in that order, noting the
-    first failure in ``scratch``.failed; its exit status is pytest's (99: the change cannot be made
-    in memory)."""
+    """Fork a child that makes the job's changes and runs ``tests`` in that order, in
+    ``scratch``/mutant<index>, noting the first failure beside it (:func:`first_failure`); its
+    exit status is pytest's (99: the change cannot be made in memory)."""
     child = os.fork()
     if child == 0:
         if job.module_code is not None:
@@ -273,10 +285,9 @@ def start(job: Job, tests: list[str], module: types.ModuleType, scratch: Path) -
         for function, code in job.swaps:
             function.__code__ = code
         _no_shrinking()
-        plugin = FirstFailure(scratch.with_suffix(".failed"))
-        status = _silenced(
-            lambda: pytest.main([*PYTEST, "--basetemp", str(scratch), *tests], plugins=[plugin])
-        )
+        plugin = FirstFailure(first_failure(scratch, job))
+        work = scratch / f"mutant{job.index}"
+        status = _silenced(lambda: pytest.main([*PYTEST, "--basetemp", str(work), *tests], plugins=[plugin]))
         os._exit(int(status))
     return child
 
@@ -293,14 +304,14 @@ def run_jobs(
         while waiting and len(running) < parallel:
             job = waiting.pop()
             tests = sorted(job.tests, key=lambda t: (-kills.get(t, 0), durations.get(t, 0.0)))
-            child = start(job, tests, module, scratch / f"mutant{job.index}")
+            child = start(job, tests, module, scratch)
             running[child] = (job, time.monotonic() + job.timeout)
         time.sleep(0.01)
         for child, (job, deadline) in list(running.items()):
             done, status = os.waitpid(child, os.WNOHANG)
             if done:
                 del running[child]
-                failure = (scratch / f"mutant{job.index}").with_suffix(".failed")
+                failure = first_failure(scratch, job)
                 if failure.exists():
                     kills[failure.read_text()] = kills.get(failure.read_text(), 0) + 1
                 yield job.index, {0: "survived", 1: "killed"}.get(os.waitstatus_to_exitcode(status), "disk")
@@ -331,7 +342,8 @@ def main() -> None:
     scratch = Path(sys.argv[1]).resolve().parent / "mutation_fork"  # removed with the clone
     scratch.mkdir(exist_ok=True)
     args = plan["pytest"]
-    _silenced_collect(args, scratch)
+    # import the tests once in this process, so that every child starts collected
+    _silenced(lambda: pytest.main(["--collect-only", "-q", "-p", "no:cacheprovider", *args]))
     began = time.monotonic()
     found = baseline(source, args, scratch / "baseline")
     print(f"baseline: {len(found['durations'])} tests, {time.monotonic() - began:.0f} s", flush=True)
@@ -391,14 +403,6 @@ def prepare(
         return "uncovered"
     timeout = 10.0 + TIMEOUT_FACTOR * sum(durations.get(t, 0.0) for t in tests)
     return Job(index, swaps, module_code, tests, timeout)
-
-
-def _silenced_collect(args: list[str], scratch: Path) -> None:
-    """Import the tests once in this process, quietly, so that every child starts collected."""
-    saved = os.dup(1), os.dup(2)
-    _silenced(lambda: pytest.main(["--collect-only", "-q", "-p", "no:cacheprovider", *args]))
-    os.dup2(saved[0], 1)
-    os.dup2(saved[1], 2)
 
 
 if __name__ == "__main__":
