@@ -12,7 +12,7 @@ from hypothesis import settings
 from hypothesis import strategies as st
 
 from servo_energy.coefficients import round_trip
-from servo_energy.laws import PROFILES, OptimalLaw, get_law
+from servo_energy.laws import PROFILES, get_law
 from servo_energy.plant import AxisModel
 
 # CI runs one fixed, reproducible set of examples; local runs explore new ones each time.
@@ -66,17 +66,26 @@ def moves(draw: st.DrawFn, axis: AxisModel):  # type: ignore[no-untyped-def]
     return law.plan(distance, duration, rho1 * duration, rho3 * duration)
 
 
-def quadrature_points(move) -> list[float] | None:  # type: ignore[no-untyped-def]
-    """Where a reference quadrature must look: phase boundaries, and the optimal law's
-    boundary layers of width 1/w at both ends (quad steps over them otherwise)."""
-    duration = float(move.duration)
-    points = {float(b) for b in move.breakpoints()[1:-1]}
-    if isinstance(move.law, OptimalLaw) and float(move.law.weight_ratio) * duration > 2.0:
-        for k in (1.0, 3.0, 10.0, 30.0):
-            edge = k / float(move.law.weight_ratio)
-            if edge < duration / 2:
-                points |= {edge, duration - edge}
-    return sorted(points) or None
+def phase_mesh(move) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """Cut points for a fixed-order quadrature of ``move``: 400 equal intervals per phase, graded
+    geometrically towards each phase edge down to 1e-14 of the phase (the optimal law's boundary
+    layers of width 1/w, however thin, fall on intervals a fraction of their distance to the edge)."""
+    edges = [float(b) for b in move.breakpoints()]
+    cuts = []
+    for lo, hi in zip(edges, edges[1:], strict=False):
+        graded = (hi - lo) * 0.4 * 0.85 ** np.arange(0, 190)
+        cuts.append(np.concatenate([np.linspace(lo, hi, 401), lo + graded, hi - graded]))
+    return np.unique(np.concatenate(cuts))
+
+
+def gauss_legendre(cuts: np.ndarray, order: int = 20) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes and weights, each of shape (intervals, order), of the ``order``-point Gauss-Legendre
+    rule on every interval between ``cuts``: ``int f dt = sum(weights * f(nodes))``. The nodes lie
+    inside the intervals, so a function smooth between cuts is integrated to rounding."""
+    x, w = np.polynomial.legendre.leggauss(order)
+    a, b = cuts[:-1, None], cuts[1:, None]
+    half = 0.5 * (b - a)
+    return 0.5 * (a + b) + half * x, half * w
 
 
 @pytest.fixture(scope="session")

@@ -2,7 +2,8 @@
 
 The reference does not use b1..b6: it computes the motor torque from the load
 dynamics, the current from Kt, the voltage from R and Ke, and integrates
-e(t) i(t) over the forward move and the mirrored return move.
+e(t) i(t) over the forward move and the mirrored return move by a fixed-order
+Gauss-Legendre rule on a mesh graded towards every phase edge.
 """
 
 from __future__ import annotations
@@ -13,45 +14,35 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.integrate import quad
 
-from conftest import PLANTS, axes, moves, quadrature_points
+from conftest import PLANTS, axes, gauss_legendre, moves, phase_mesh
 from servo_energy.coefficients import move_coefficients, round_trip
 from servo_energy.energy import motor_peaks, move_energy, report
 from servo_energy.laws import PROFILES, get_law
 from servo_energy.plant import AxisModel
 from servo_energy.plant_record import load_plant
 
-pytestmark = pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")  # reference quad noise
 
-
-def electrical_power(axis: AxisModel, move, t: float, direction: int) -> float:  # type: ignore[no-untyped-def]
-    """``e i`` at time t of the forward (+1) or return (-1) move, from the physics."""
+def electrical_power(axis: AxisModel, move, t: np.ndarray, direction: int) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """``e i`` (W) at times t of the forward (+1) or return (-1) move, from the physics."""
     kin = move.at_time(t)
-    v, a = direction * float(kin.v), direction * float(kin.a)  # return: q(t) = L - q_fwd(t)
-    moving = np.sign(v)
+    v, a = direction * kin.v, direction * kin.a  # return: q(t) = L - q_fwd(t)
+    # inside a rest-to-rest move v has the sign of the direction: Coulomb friction opposes it there,
+    # and a law's rounding of v near its ends (where the exact v is 0) must not switch it off
     force = (
-        axis.equivalent_inertia * a + axis.viscous * v + axis.resisting_force * moving + axis.gravity_force
+        axis.equivalent_inertia * a + axis.viscous * v + axis.resisting_force * direction + axis.gravity_force
     )
     current = axis.ratio * force / axis.torque_constant
     voltage = axis.resistance * current + axis.back_emf_constant * v / axis.ratio
     return voltage * current
 
 
-def integrated_energy(axis: AxisModel, move, direction: int, gross: bool = False) -> float:  # type: ignore[no-untyped-def]
-    """``int e i dt`` (J), or ``int |e i| dt`` with ``gross``."""
-    points = quadrature_points(move)
-    sign = abs if gross else float
-    value, _ = quad(
-        lambda t: sign(electrical_power(axis, move, t, direction)),
-        0.0,
-        float(move.duration),
-        points=points,
-        epsabs=0.0,
-        epsrel=1e-13,
-        limit=800,
-    )
-    return float(value)
+def integrated_energy(axis: AxisModel, move, direction: int) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+    """``(int e i dt, int |e i| dt)`` (J): 20-point Gauss-Legendre on the graded phase mesh, where
+    ``e i`` is smooth between cuts (the gross integral's kinks only widen its tolerance scale)."""
+    nodes, weights = gauss_legendre(phase_mesh(move))
+    power = electrical_power(axis, move, nodes, direction)
+    return float(np.sum(weights * power)), float(np.sum(weights * np.abs(power)))
 
 
 @settings(max_examples=200, deadline=None)
@@ -59,13 +50,13 @@ def integrated_energy(axis: AxisModel, move, direction: int, gross: bool = False
 def test_closed_form_equals_integral_of_power(data: st.DataObject) -> None:
     axis = data.draw(axes())
     move = data.draw(moves(axis))
-    forward = integrated_energy(axis, move, 1)
-    back = integrated_energy(axis, move, -1)
+    forward, forward_gross = integrated_energy(axis, move, 1)
+    back, back_gross = integrated_energy(axis, move, -1)
     found = report(axis, move)
     # The error is measured against the gross energy int |e i| dt: where motoring and
     # generating cancel (e.g. an overhauling return move) the net can be ~0 while the
     # quadrature's own error scales with the gross.
-    scale = integrated_energy(axis, move, 1, gross=True) + integrated_energy(axis, move, -1, gross=True)
+    scale = forward_gross + back_gross
     assert float(found.energy_one_way) == pytest.approx(forward, rel=1e-9, abs=1e-9 * scale)
     assert float(found.energy_return) == pytest.approx(back, rel=1e-9, abs=1e-9 * scale)
     assert float(found.energy_round_trip) == pytest.approx(forward + back, rel=1e-9, abs=1e-9 * scale)

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
-from conftest import log_uniform, quadrature_points
+from conftest import gauss_legendre, log_uniform, phase_mesh
 from servo_energy.errors import InputError, ProfileError
 from servo_energy.laws import PROFILES, OptimalLaw, get_law
 from servo_energy.laws.optimal import cost_shape, shape_integrals
@@ -32,13 +32,6 @@ def planned(draw: st.DrawFn):  # type: ignore[no-untyped-def]
     return law.plan(distance, duration, rho1 * duration, rho3 * duration)
 
 
-def _quad(f, move) -> float:  # type: ignore[no-untyped-def]
-    value, _ = quad(
-        f, 0.0, float(move.duration), points=quadrature_points(move), epsabs=0.0, epsrel=1e-13, limit=800
-    )
-    return float(value)
-
-
 @settings(max_examples=150, deadline=None)
 @given(planned())
 def test_rest_to_rest(move) -> None:  # type: ignore[no-untyped-def]
@@ -51,8 +44,9 @@ def test_rest_to_rest(move) -> None:  # type: ignore[no-untyped-def]
 @settings(max_examples=150, deadline=None)
 @given(planned())
 def test_closed_form_integrals_equal_quadrature(move) -> None:  # type: ignore[no-untyped-def]
-    int_v2 = _quad(lambda t: float(move.at_time(t).v) ** 2, move)
-    int_a2 = _quad(lambda t: float(move.at_time(t).a) ** 2, move)
+    nodes, weights = gauss_legendre(phase_mesh(move))
+    kin = move.at_time(nodes)
+    int_v2, int_a2 = float(np.sum(weights * kin.v**2)), float(np.sum(weights * kin.a**2))
     assert move.int_v2 == pytest.approx(int_v2, rel=1e-9)
     assert move.int_a2 == pytest.approx(int_a2, rel=1e-9)
 

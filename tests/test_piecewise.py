@@ -14,7 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from conftest import PLANTS, axes, moves
+from conftest import PLANTS, axes, gauss_legendre, moves, phase_mesh
 from servo_energy.coefficients import move_coefficients, round_trip
 from servo_energy.energy import motor_peaks, move_energy, report, rms_torque
 from servo_energy.laws import get_law
@@ -48,13 +48,7 @@ def reference(axis: AxisModel, move, direction: int) -> tuple[float, float, floa
     """``(consumed, regenerated, int tau^2)``: 20-point Gauss-Legendre on 400 equal intervals per phase,
     graded towards the phase edges, split at every sign change of F and p (bisected to rounding)."""
     at = first_principles(axis, move, direction)
-    edges = [float(b) for b in move.breakpoints()]
-    cuts = []
-    for lo, hi in zip(edges, edges[1:], strict=False):
-        width = hi - lo
-        graded = width * 0.4 * 0.85 ** np.arange(0, 190)  # down to 1e-14 of the phase
-        cuts.append(np.concatenate([np.linspace(lo, hi, 401), lo + graded, hi - graded]))
-    t = np.unique(np.concatenate(cuts))
+    t = phase_mesh(move)
     inside = 1e-13 * float(move.duration)
     a, b = t[:-1] + inside, t[1:] - inside
     roots = [t]
@@ -68,12 +62,8 @@ def reference(axis: AxisModel, move, direction: int) -> tuple[float, float, floa
             lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
         roots.append(0.5 * (lo + hi))
     t = np.unique(np.concatenate(roots))
-    x, w = np.polynomial.legendre.leggauss(20)
-    a, b = t[:-1], t[1:]  # the nodes lie inside each interval: each sees its own phase
-    nodes = (0.5 * (a + b))[:, None] + (0.5 * (b - a))[:, None] * x
+    nodes, weights = gauss_legendre(t)  # the nodes lie inside each interval: each sees its own phase
     _, torque, power = at(nodes.ravel())
-    half = (0.5 * (b - a))[:, None]
-    weights = half * w
     power, torque = power.reshape(nodes.shape), torque.reshape(nodes.shape)
     consumed = float(np.sum(weights * np.maximum(power, 0.0)))
     regenerated = float(np.sum(weights * np.maximum(-power, 0.0)))
