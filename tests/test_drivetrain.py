@@ -10,7 +10,7 @@ from conftest import PLANTS
 from servo_energy.coefficients import move_coefficients, round_trip
 from servo_energy.cycle import CycleSettings, plan_cycle
 from servo_energy.drive.drivetrain import Drivetrain, DrivetrainParameters
-from servo_energy.drive.parameters import record_values
+from servo_energy.drive.parameters import Parameter, record_values
 from servo_energy.energy import move_energy
 from servo_energy.errors import InputError
 from servo_energy.laws import get_law
@@ -149,6 +149,62 @@ def test_invalid_parameters_name_the_variable(changes: dict, field: str) -> None
     with pytest.raises(InputError) as error:
         Drivetrain(DrivetrainParameters("belt", values))
     assert error.value.field == field
+
+
+POSITIVE = Parameter("x", 1.0, "V", "a positive value")
+NON_NEGATIVE = Parameter("x", 0.0, "A", "a non-negative value", "non_negative")
+FRACTION = Parameter("x", 1.0, "1", "a fraction", maximum=1.0)
+ANGLE = Parameter("x", 0.0, "rad", "an angle", "any", maximum=1.5, minimum=-1.5)
+
+
+@pytest.mark.parametrize(
+    ("parameter", "value", "reason"),
+    [
+        (POSITIVE, 1e-300, None),
+        (POSITIVE, 0.0, "must be a finite number > 0 (V)"),
+        (POSITIVE, -1.0, "must be a finite number > 0 (V)"),
+        (POSITIVE, math.inf, "must be a finite number > 0 (V)"),
+        (POSITIVE, math.nan, "must be a finite number > 0 (V)"),
+        (NON_NEGATIVE, 0.0, None),
+        (NON_NEGATIVE, 2.0, None),
+        (NON_NEGATIVE, -1e-300, "must be a finite number >= 0 (A)"),
+        (NON_NEGATIVE, math.inf, "must be a finite number >= 0 (A)"),
+        (FRACTION, 1.0, None),
+        (FRACTION, 1.0 + 1e-15, "must be <= 1 (1)"),
+        (FRACTION, 0.0, "must be a finite number > 0 (1)"),
+        (ANGLE, -1.5, None),
+        (ANGLE, 0.0, None),
+        (ANGLE, 1.5, None),
+        (ANGLE, 1.5 + 1e-15, "must be <= 1.5 (rad)"),
+        (ANGLE, -1.5 - 1e-15, "must be >= -1.5 (rad)"),
+        (ANGLE, -math.inf, "must be a finite number (rad)"),
+        (ANGLE, math.nan, "must be a finite number (rad)"),
+    ],
+)
+def test_a_parameter_refuses_by_its_rule_and_names_its_unit(
+    parameter: Parameter, value: float, reason: str | None
+) -> None:
+    """Each bound (> 0, >= 0, any) and limit (<= maximum, >= minimum), at and just past its edge."""
+    assert parameter.refusal(value) == reason
+
+
+def test_optional_ratings_are_passed_on_and_zero_where_absent() -> None:
+    """``motor.max_speed``, ``max_torque``, ``rated_torque`` and ``inductance``: the record's value
+    (SI), or 0 (none) where the record has none."""
+    bench, table = load_plant(PLANTS / "servo_bench_direct.toml"), load_plant(PLANTS / "index_table.toml")
+    for record in (bench, table):
+        values = record_values(record)
+        motor = record.motor
+        for name, value in (
+            ("motor.max_speed", motor.max_speed),
+            ("motor.max_torque", motor.max_torque),
+            ("motor.rated_torque", motor.rated_torque),
+            ("motor.inductance", motor.inductance),
+        ):
+            assert values[name] == (0.0 if value is None else value), name
+    assert bench.motor.rated_torque is None and table.motor.rated_torque is not None
+    assert bench.motor.inductance is None and table.motor.inductance is not None
+    assert bench.motor.max_speed is None
 
 
 def test_closed_form_of_the_plant_parameters_equals_the_records() -> None:
