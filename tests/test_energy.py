@@ -16,7 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import PLANTS, axes, gauss_legendre, moves, phase_mesh
-from servo_energy.coefficients import move_coefficients, round_trip
+from servo_energy.coefficients import current_voltage, move_coefficients, round_trip
 from servo_energy.energy import motor_peaks, move_energy, report
 from servo_energy.laws import PROFILES, get_law
 from servo_energy.plant import AxisModel
@@ -84,6 +84,23 @@ def test_optimal_law_is_a_strict_improvement_on_each_paper_law() -> None:
         law = get_law(name)
         move = law.plan(0.25, 1.2, 0.4) if law.has_ramp_times else law.plan(0.25, 1.2)
         assert move_energy(coefficients, move) > bound + 0.1  # J
+
+
+def test_current_and_voltage_coefficients_by_hand_forward_by_default() -> None:
+    """Eq. 3 on a lifted belt axis: b1 = (F_c + d m g) Kr / Kt, b2 = f_v Kr / Kt, b3 = J_eq Kr / Kt,
+    b4 = R b1, b5 = R b2 + Ke / Kr, b6 = R b3; without a direction, the forward move (d = +1)."""
+    kr, jm, mass, fv, fc, weight, kt, ke, r = 0.01, 1e-3, 20.0, 5.0, 50.0, 196.2, 0.5, 0.6, 2.0
+    axis = AxisModel(kr, jm, mass, fv, fc, weight, kt, ke, r)
+    inertia = jm / kr**2 + mass  # J_eq, kg
+    for direction, found in ((1, current_voltage(axis)), (-1, current_voltage(axis, -1))):
+        b1 = (fc + direction * weight) * kr / kt
+        b2, b3 = fv * kr / kt, inertia * kr / kt
+        expected = (b1, b2, b3, r * b1, r * b2 + ke / kr, r * b3)
+        assert (found.b1, found.b2, found.b3, found.b4, found.b5, found.b6) == pytest.approx(
+            expected, rel=1e-14
+        )
+    assert move_coefficients(axis) == current_voltage(axis, 1).energy()
+    assert move_coefficients(axis) != move_coefficients(axis, -1)
 
 
 def test_gravity_makes_the_two_moves_differ_and_the_sum_is_independent_of_it() -> None:
