@@ -7,8 +7,10 @@ Then each mutant is compiled from cosmic-ray's mutated source and, when the chan
 function's body, applied by swapping that function's ``__code__`` (every reference to the function
 sees it; a changed default or module constant is set in place too) in a forked child that runs,
 ``-x``, only the tests that execute the mutated line, those that have killed most mutants so far
-first.  A mutant the swap cannot express (a class body, a constant another module imported) is
-returned as ``disk``: mutation.py tests it the slow way, on disk in a fresh process.
+first.  A mutant the swap cannot express (a class body, a constant another module imported, a
+function body that already ran while the package was imported or the tests collected, such as a
+registry's instances: swapped in afterwards it would change nothing) is returned as ``disk``:
+mutation.py tests it the slow way, on disk in a fresh process.
 
 Outcomes: ``killed`` (a test failed), ``survived`` (the covering tests pass), ``uncovered`` (no
 test executes the line: survived without a run), ``annotation`` (the mutation is inside an
@@ -26,6 +28,7 @@ import importlib
 import json
 import os
 import signal
+import subprocess
 import sys
 import time
 import types
@@ -89,6 +92,19 @@ def baseline(source: Path, args: list[str], scratch: Path) -> dict[str, Any]:
         text = handle.read()
     os.waitpid(child, 0)
     return dict(json.loads(text))
+
+
+def import_lines(source: Path, args: list[str], scratch: Path) -> set[int]:
+    """Lines of ``source`` that run while the tests are collected (the package's imports, class
+    bodies, module-level calls, parametrize lists), measured in a fresh process: the baseline's
+    per-test contexts start after them."""
+    data = scratch / "collection.coverage"
+    collect = ["--collect-only", "-q", "-p", "no:cacheprovider", *args]
+    run = [sys.executable, "-m", "coverage", "run", f"--data-file={data}", f"--include={source}"]
+    subprocess.run([*run, "-m", "pytest", *collect], check=True, capture_output=True)
+    found = coverage.Coverage(data_file=str(data))
+    found.load()
+    return set(found.get_data().lines(str(source)) or [])
 
 
 def _silenced(run: Any) -> Any:
@@ -346,13 +362,14 @@ def main() -> None:
     _silenced(lambda: pytest.main(["--collect-only", "-q", "-p", "no:cacheprovider", *args]))
     began = time.monotonic()
     found = baseline(source, args, scratch / "baseline")
+    found["collection"] = import_lines(source, args, scratch)
     print(f"baseline: {len(found['durations'])} tests, {time.monotonic() - began:.0f} s", flush=True)
     failed = set(found["failed"])
     durations = found["durations"]
     outcomes: dict[int, str] = {}
     jobs = []
     for index, mutation in enumerate(plan["mutants"]):
-        job = prepare(index, mutation, module, text, original, spans, found["lines"], failed, durations)
+        job = prepare(index, mutation, module, text, original, spans, found, durations)
         if isinstance(job, Job):
             jobs.append(job)
         else:
@@ -373,12 +390,12 @@ def prepare(
     text: str,
     original: types.CodeType,
     spans: list[tuple[tuple[int, int], tuple[int, int]]],
-    lines: dict[str, list[str]],
-    failed: set[str],
+    found: dict[str, Any],
     durations: dict[str, float],
 ) -> Job | str:
     """The mutant's fast-path job, or its outcome when it needs no run (``incompetent``,
-    ``annotation``, ``uncovered``) or cannot be run in memory (``disk``)."""
+    ``annotation``, ``uncovered``) or cannot be run in memory (``disk``).  ``found`` is the
+    baseline: the tests that run each line, the failing tests and the collection's lines."""
     begin, end = tuple(mutation["start_pos"]), tuple(mutation["end_pos"])
     mutated_text = mutate_code(text, get_operator(mutation["operator_name"])(), mutation["occurrence"])
     if mutated_text is None:
@@ -394,11 +411,14 @@ def prepare(
     if swaps is None or change is None:
         return "disk"
     module_code = mutated if change[1] else None
+    lines, mutated_lines = found["lines"], range(begin[0], end[0] + 1)
+    if module_code is None and not found["collection"].isdisjoint(mutated_lines):
+        return "disk"  # a body that ran before the tests: its effect is fixed at import
     if module_code is None:
-        covering = {t for line in range(begin[0], end[0] + 1) for t in lines.get(str(line), [])}
+        covering = {t for line in mutated_lines for t in lines.get(str(line), [])}
     else:  # a default or a constant: every test that runs the module
         covering = {t for tests in lines.values() for t in tests}
-    tests = sorted(covering - failed)
+    tests = sorted(covering - set(found["failed"]))
     if not tests:
         return "uncovered"
     timeout = 10.0 + TIMEOUT_FACTOR * sum(durations.get(t, 0.0) for t in tests)
