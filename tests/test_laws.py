@@ -71,6 +71,63 @@ def test_at_rest_outside_the_move() -> None:
     np.testing.assert_array_equal(kin.a, [0.0, 0.0])
 
 
+@pytest.mark.parametrize("name", PROFILES)
+def test_at_rest_before_and_after_the_move_for_every_law(name: str) -> None:
+    """Before 0 the axis rests at 0, after T at L: the trapezoid starts and ends at full
+    acceleration, so a law's own kinematics read outside [0, T] would show a != 0."""
+    law = _law(name)
+    move = law.plan(2.0, 1.5, 0.3, 0.4) if law.has_ramp_times else law.plan(2.0, 1.5)
+    kin = move.at_time(np.array([-0.45, -1e-9, 1.5 + 1e-9, 1.95]))
+    np.testing.assert_array_equal(kin.q, [0.0, 0.0, 2.0, 2.0])
+    np.testing.assert_array_equal(kin.v, 0.0)
+    np.testing.assert_array_equal(kin.a, 0.0)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field", "value", "rule"),
+    [
+        ({"distance": np.array([1.0, 0.0, -2.0])}, "distance", 0.0, "must be a finite number > 0 (m or rad)"),
+        (
+            {"distance": np.array([1.0, -2.0, 0.0])},
+            "distance",
+            -2.0,
+            "must be a finite number > 0 (m or rad)",
+        ),
+        ({"distance": np.array(0.0)}, "distance", 0.0, "must be a finite number > 0 (m or rad)"),
+        ({"duration": np.array([1.0, np.inf])}, "T", np.inf, "must be a finite number > 0 s"),
+        ({"t1": np.array([0.2, -0.1, 0.0])}, "t1", -0.1, "must be a finite number > 0 s"),
+        ({"t1": np.array([0.2, 0.6, 0.7])}, "t1 + t3", 1.2, "must not exceed T"),
+        ({"t3": np.array([0.3, 0.9, 0.85])}, "t1 + t3", 1.1, "must not exceed T"),
+    ],
+)
+def test_a_sweep_is_refused_naming_its_first_bad_value(kwargs, field, value, rule) -> None:  # type: ignore[no-untyped-def]
+    """The vectorised checks: each field's rule, and the first offending value (t3 defaults to t1)."""
+    plan = {"distance": 1.0, "duration": 1.0, "t1": 0.2, "t3": None} | kwargs
+    with pytest.raises(InputError) as error:
+        get_law("trapezoidal").plan(plan["distance"], plan["duration"], plan["t1"], plan["t3"])
+    assert (error.value.field, error.value.reason) == (field, rule)
+    assert error.value.value == pytest.approx(value, rel=1e-15)
+
+
+@pytest.mark.parametrize("vectorised", [False, True])
+def test_ramps_may_exceed_T_by_rounding_only(vectorised: bool) -> None:
+    """``t1 + t3 <= T`` up to 1e-12 T: at T = 1000 s an excess of 1e-10 s passes, 1e-8 s does not
+    (a bound absolute, or divided by T, would get one of them wrong)."""
+    wrap = np.atleast_1d if vectorised else float
+    law = get_law("trapezoidal")
+    move = law.plan(1.0, wrap(1000.0), wrap(500.0), wrap(500.0 + 1e-10))
+    assert float(np.max(move.t3)) == 500.0 + 1e-10  # type: ignore[arg-type]
+    with pytest.raises(InputError) as error:
+        law.plan(1.0, wrap(1000.0), wrap(500.0), wrap(500.0 + 1e-8))
+    assert (error.value.field, error.value.reason) == ("t1 + t3", "must not exceed T")
+    assert error.value.value == pytest.approx(1000.0 + 1e-8, rel=1e-15)
+
+
+def test_a_sweep_of_tiny_positive_values_is_accepted() -> None:
+    move = get_law("cycloidal").plan(np.array([1e-300, 1.0]), np.array([1e-3, 1.0]), np.array([1e-300, 0.5]))
+    assert move.shape == (2,)
+
+
 def test_published_closed_forms() -> None:
     """Eq. (7) and the corrected Eq. (8) for t1 != t3, and the polynomial constants."""
     distance, duration, t1, t3 = 0.25, 1.2, 0.3, 0.45
