@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from conftest import PLANTS
 from servo_energy.errors import PlantRecordError
+from servo_energy.plant import AxisModel
 from servo_energy.plant_record import load_plant
 
 GOOD = """
@@ -49,13 +52,33 @@ def test_cartesian_axis_matches_table_1() -> None:
     assert plant.transmission.ratio == pytest.approx(0.250 / (6 * 2 * math.pi), rel=1e-15)
     assert (plant.motor.inertia, plant.load.mass_or_inertia, plant.friction.coulomb) == (1.17e-2, 95.0, 305.5)
     assert plant.motor.max_speed == pytest.approx(3000 * 2 * math.pi / 60)
-    assert plant.gravity_force == 0.0
+    assert plant.axis().gravity_force == 0.0
 
 
 def test_gravity_on_an_incline(tmp_path: Path) -> None:
     plant = load_plant(write(tmp_path, GOOD))
-    assert plant.gravity_force == pytest.approx(10.0 * 9.80665 * math.sin(0.5))
-    assert plant.axis().constant_force(-1) == pytest.approx(5.0 - plant.gravity_force)
+    axis = plant.axis()
+    assert axis.gravity_force == pytest.approx(10.0 * 9.80665 * math.sin(0.5), rel=1e-15)
+    assert axis.constant_force(-1) == pytest.approx(5.0 - axis.gravity_force, rel=1e-15)
+
+
+def test_an_unbalance_of_either_sign_makes_gravity_depend_on_position() -> None:
+    """``G(q) = m g sin + U cos(q + angle)``: U < 0 is U > 0 half a turn on, not a balanced load."""
+    axis = AxisModel(0.1, 1e-3, 0.5, 0.0, 1.0, 3.0, 0.5, 0.5, 1.0, unbalance_torque=-2.0, unbalance_angle=0.3)
+    assert axis.unbalanced and not axis.lossless
+    q = np.array([0.0, 1.0, 2.5])
+    np.testing.assert_allclose(axis.gravity(q), 3.0 - 2.0 * np.cos(q + 0.3), rtol=1e-15)
+    balanced = replace(axis, unbalance_torque=0.0)
+    assert not balanced.unbalanced and balanced.lossless
+    np.testing.assert_array_equal(balanced.gravity(q), 3.0)
+
+
+@pytest.mark.parametrize("limit", ["max_speed", "max_torque", "rated_torque", None])
+def test_any_one_limit_makes_an_axis_limited(limit: str | None) -> None:
+    """A speed, a peak torque or a rated (RMS) torque alone puts the optimisers on their limited path."""
+    axis = AxisModel(0.1, 1e-3, 0.5, 0.0, 1.0, 0.0, 0.5, 0.5, 1.0)
+    limited = axis if limit is None else replace(axis, **{limit: 1.0})
+    assert limited.has_limits is (limit is not None)
 
 
 @pytest.mark.parametrize(

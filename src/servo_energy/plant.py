@@ -20,7 +20,6 @@ dynamics).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -160,13 +159,6 @@ class Plant:
     def linear(self) -> bool:
         """True where the load coordinate is a length (belt, screw, rack)."""
         return self.transmission.kind in LINEAR_KINDS
-
-    @property
-    def gravity_force(self) -> float:
-        """Constant gravity along the axis, ``m g sin(incline)`` (N; zero for a gear)."""
-        if not self.linear:
-            return 0.0
-        return self.load.mass_or_inertia * GRAVITY * math.sin(self.load.incline)
 
     def axis(self) -> AxisModel:
         """The load-side axis model of this plant."""
