@@ -44,6 +44,7 @@ from cosmic_ray.mutating import mutate_code
 from cosmic_ray.plugins import get_operator
 
 PYTEST = ["-x", "-q", "-p", "no:cacheprovider", "-p", "no:warnings"]
+COLLECT = ["--collect-only", "-q", "-p", "no:cacheprovider"]
 #: a fast-path child may run this many times its tests' baseline duration (plus 10 s) before it
 #: is stopped and its mutant handed to the disk path
 TIMEOUT_FACTOR = 5.0
@@ -94,14 +95,13 @@ def baseline(source: Path, args: list[str], scratch: Path) -> dict[str, Any]:
     return dict(json.loads(text))
 
 
-def import_lines(source: Path, args: list[str], scratch: Path) -> set[int]:
+def collection_lines(source: Path, args: list[str], scratch: Path) -> set[int]:
     """Lines of ``source`` that run while the tests are collected (the package's imports, class
     bodies, module-level calls, parametrize lists), measured in a fresh process: the baseline's
     per-test contexts start after them."""
     data = scratch / "collection.coverage"
-    collect = ["--collect-only", "-q", "-p", "no:cacheprovider", *args]
     run = [sys.executable, "-m", "coverage", "run", f"--data-file={data}", f"--include={source}"]
-    subprocess.run([*run, "-m", "pytest", *collect], check=True, capture_output=True)
+    subprocess.run([*run, "-m", "pytest", *COLLECT, *args], check=True, capture_output=True)
     found = coverage.Coverage(data_file=str(data))
     found.load()
     return set(found.get_data().lines(str(source)) or [])
@@ -359,17 +359,17 @@ def main() -> None:
     scratch.mkdir(exist_ok=True)
     args = plan["pytest"]
     # import the tests once in this process, so that every child starts collected
-    _silenced(lambda: pytest.main(["--collect-only", "-q", "-p", "no:cacheprovider", *args]))
+    _silenced(lambda: pytest.main([*COLLECT, *args]))
     began = time.monotonic()
     found = baseline(source, args, scratch / "baseline")
-    found["collection"] = import_lines(source, args, scratch)
+    found["collection"] = collection_lines(source, args, scratch)
     print(f"baseline: {len(found['durations'])} tests, {time.monotonic() - began:.0f} s", flush=True)
     failed = set(found["failed"])
     durations = found["durations"]
     outcomes: dict[int, str] = {}
     jobs = []
     for index, mutation in enumerate(plan["mutants"]):
-        job = prepare(index, mutation, module, text, original, spans, found, durations)
+        job = prepare(index, mutation, module, text, original, spans, found)
         if isinstance(job, Job):
             jobs.append(job)
         else:
@@ -391,11 +391,11 @@ def prepare(
     original: types.CodeType,
     spans: list[tuple[tuple[int, int], tuple[int, int]]],
     found: dict[str, Any],
-    durations: dict[str, float],
 ) -> Job | str:
     """The mutant's fast-path job, or its outcome when it needs no run (``incompetent``,
     ``annotation``, ``uncovered``) or cannot be run in memory (``disk``).  ``found`` is the
-    baseline: the tests that run each line, the failing tests and the collection's lines."""
+    baseline: the tests that run each line, their durations, the failing tests and the collection's
+    lines."""
     begin, end = tuple(mutation["start_pos"]), tuple(mutation["end_pos"])
     mutated_text = mutate_code(text, get_operator(mutation["operator_name"])(), mutation["occurrence"])
     if mutated_text is None:
@@ -421,7 +421,7 @@ def prepare(
     tests = sorted(covering - set(found["failed"]))
     if not tests:
         return "uncovered"
-    timeout = 10.0 + TIMEOUT_FACTOR * sum(durations.get(t, 0.0) for t in tests)
+    timeout = 10.0 + TIMEOUT_FACTOR * sum(found["durations"].get(t, 0.0) for t in tests)
     return Job(index, swaps, module_code, tests, timeout)
 
 
