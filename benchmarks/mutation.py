@@ -112,7 +112,9 @@ def main() -> None:
         "--lines", help="only the mutants on these lines, e.g. 233,285 (check that a new test kills them)"
     )
     parser.add_argument("--parallel", type=int, default=2, help="fast-path children at a time (default 2)")
-    parser.add_argument("--json", type=Path, help="write every mutant and its outcome here")
+    parser.add_argument(
+        "--json", type=Path, help="write every mutant and its outcome here, updated as each disk run ends"
+    )
     args = parser.parse_args()
     if shutil.which("cosmic-ray") is None:
         sys.exit("mutation.py: cosmic-ray is not installed: pip install -e '.[mutation]'")
@@ -132,15 +134,27 @@ def main() -> None:
             else random.Random(args.seed).sample(found, min(args.sample, len(found)))
         )
         outcomes = fast_outcomes(work, args.module, shlex.split(args.pytest), chosen, args.parallel)
-        on_disk = sum(1 for o in outcomes if o == "disk")
-        outcomes = [
-            outcome(work, m, command) if o == "disk" else o for m, o in zip(chosen, outcomes, strict=True)
-        ]
+        save(args.json, chosen, outcomes)
+        on_disk = [index for index, o in enumerate(outcomes) if o == "disk"]
+        for done, index in enumerate(on_disk, start=1):
+            outcomes[index] = outcome(work, chosen[index], command)
+            save(args.json, chosen, outcomes)
+            line = chosen[index]["start_pos"][0]  # type: ignore[index]
+            print(
+                f"disk {done}/{len(on_disk)}: line {line} {chosen[index]['operator_name']}: "
+                f"{outcomes[index]}",
+                flush=True,
+            )
         lines = (work / args.module).read_text().splitlines()
     report(args.module, len(found), args.seed if args.sample else None, chosen, outcomes, lines)
-    print(f"{on_disk} mutants tested on disk; {time.monotonic() - started:.0f} s in all")
-    if args.json:
-        args.json.write_text(json.dumps([{**m, "outcome": o} for m, o in zip(chosen, outcomes, strict=True)]))
+    print(f"{len(on_disk)} mutants tested on disk; {time.monotonic() - started:.0f} s in all")
+
+
+def save(path: Path | None, chosen: list[dict[str, object]], outcomes: list[str]) -> None:
+    """Every mutant and its outcome so far (``disk`` while still waiting for its disk run) to
+    ``path``, rewritten whole each time, so that a stopped run keeps what it has measured."""
+    if path is not None:
+        path.write_text(json.dumps([{**m, "outcome": o} for m, o in zip(chosen, outcomes, strict=True)]))
 
 
 def report(
