@@ -376,8 +376,11 @@ def main() -> None:
             outcomes[index] = job
     for index, outcome in run_jobs(jobs, durations, module, scratch, plan["parallel"]):
         outcomes[index] = outcome
+        mutation = plan["mutants"][index]
         print(
-            f"{len(outcomes)}/{len(plan['mutants'])} {outcome} {time.monotonic() - began:.0f} s", flush=True
+            f"{len(outcomes)}/{len(plan['mutants'])} {outcome}: line {mutation['start_pos'][0]} "
+            f"{mutation['operator_name']}, {time.monotonic() - began:.0f} s",
+            flush=True,
         )
     results = [{**m, "outcome": outcomes[i]} for i, m in enumerate(plan["mutants"])]
     Path(sys.argv[2]).write_text(json.dumps({"baseline_failed": sorted(failed), "mutants": results}))

@@ -348,6 +348,14 @@ def test_the_shipped_gantry() -> None:
     assert np.all(shortest_durations(cycle) <= cycle.programmed.durations + 1e-12)
 
 
+# an efficiency eta in (0, 1]: (TOML value, as the message shows it, why it is refused)
+EFFICIENCIES_REFUSED = [
+    *[(bad, bad, "in (0, 1]") for bad in ("0", "-0.5", "1.5", "1.0000001")],
+    *[
+        (bad, shown, "a finite number")
+        for bad, shown in (("nan", "nan"), ("inf", "inf"), ("true", "True"), ('"x"', "'x'"))
+    ],
+]
 X_AXIS = 'name = "x"\nplant = "cartesian_axis.toml"\ninverter_efficiency = 0.97'
 BAD_MACHINES = [
     ("[[axis]]", "[[axes]]", "axes"),
@@ -371,9 +379,9 @@ BAD_MACHINES = [
         (
             X_AXIS,
             X_AXIS.replace("0.97", bad),
-            f"axis[0].inverter_efficiency = {shown}: must be in (0, 1] (1)",
+            f"axis[0].inverter_efficiency = {shown}: must be {reason} (1)",
         )
-        for bad, shown in (("0", "0"), ("-0.5", "-0.5"), ("true", "True"), ('"x"', "'x'"))
+        for bad, shown, reason in EFFICIENCIES_REFUSED
     ],
     ("capacitance = 5.5e-4", "capacitance = true", "dc_bus.capacitance = True: must be a finite number (F)"),
     ('supply = "rectifier"', 'supply = "rectifier"\nsupply_efficiency = 0.9', "only a regenerative supply"),
@@ -381,9 +389,9 @@ BAD_MACHINES = [
         (
             'supply = "rectifier"',
             f'supply = "regenerative"\nsupply_efficiency = {bad}',
-            f"dc_bus.supply_efficiency = {shown}: must be in (0, 1] (1)",
+            f"dc_bus.supply_efficiency = {shown}: must be {reason} (1)",
         )
-        for bad, shown in (("0", "0"), ("-0.5", "-0.5"), ("1.5", "1.5"), ("true", "True"), ('"x"', "'x'"))
+        for bad, shown, reason in EFFICIENCIES_REFUSED
     ],
 ]
 
@@ -408,7 +416,8 @@ BAD_CYCLES = [
     ("cycles = 4", "cycles = 5000", "at most 10000000"),
     ("period = 4.8", "period = 0", "period = 0: must be > 0"),
     ('name = "y_out"', 'name = "x_out"', "move[1].name"),
-    ("distance = 0.25", 'distance = "far"', "move[0].distance = 'far'"),
+    ("distance = 0.25", 'distance = "far"', "move[0].distance = 'far': must be a finite number (m or rad)"),
+    ("distance = 0.25", "distance = inf", "move[0].distance = inf: must be a finite number (m or rad)"),
     ("distance = 0.25", "distance = 0", "move[0].distance = 0"),
     ('profile = "trapezoidal"', 'profile = "trapezoidal"\nt1_ratio = 0.6', "move[0].t1_ratio = 0.6"),
     (
@@ -418,7 +427,8 @@ BAD_CYCLES = [
     ),
     ("step = 0.001", "step = 0.07", "must be <= the shortest T / 10 = 0.05 s"),
     ("duty = 4000.0", "duty = 9000.0", "duty"),
-    ("lead = 0.3", "lead = nan", "move[2].lead"),
+    ("lead = 0.3", "lead = nan", "move[2].lead = nan: must be a finite number (s)"),
+    ("lead = 0.3", "lead = true", "move[2].lead = True: must be a finite number (s)"),
 ]
 
 

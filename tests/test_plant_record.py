@@ -166,6 +166,15 @@ DATASHEET = GOOD.replace(
         (GOOD, "[friction]", "[dc_bus]\nexternal = 1\n[friction]", "dc_bus.external = 1: set by a machine's"),
         (GOOD, "[friction]", "[drive]\ninverter_efficiency = true\n[friction]", "= True: must be a finite"),
         (GOOD, "[friction]", '[drive]\ninverter_efficiency = "x"\n[friction]', "= 'x': must be a finite"),
+        *[
+            (GOOD, "[friction]", f"[{table}]\n{key} = {bad}\n[friction]", f"{table}.{key} = {bad}: {reason}")
+            for table, key, bad, reason in (
+                ("drive", "inverter_efficiency", "nan", "must be a finite number (1)"),
+                ("drive", "inverter_efficiency", "1.5", "must be <= 1 (1)"),
+                ("drive", "inverter_efficiency", "0", "must be a finite number > 0 (1)"),
+                ("dc_bus", "supply_voltage", "inf", "must be a finite number (V)"),
+            )
+        ],
     ],
 )
 def test_malformed_record_messages_in_full(

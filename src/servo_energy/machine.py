@@ -33,7 +33,7 @@ from .drive.parameters import DEFAULTS, PARAMETERS
 from .errors import InputError, PlantRecordError, RecordError
 from .plant import AxisModel, Plant
 from .plant_record import load_plant, plant_from_mapping
-from .toml_file import read_toml, refuse_unknown
+from .toml_file import checked, efficiency_refusal, read_toml, refuse_unknown
 
 __all__ = ["MAX_AXES", "Machine", "MachineAxis", "MachineBus", "MachineRecordError", "load_machine"]
 
@@ -162,9 +162,15 @@ def _axis(table: Any, k: int, path: Path, where: str) -> MachineAxis:
     efficiency = table.get("inverter_efficiency", dict(plant.drive).get("drive.inverter_efficiency"))
     if efficiency is None:
         efficiency = DEFAULTS["drive.inverter_efficiency"]
-    if isinstance(efficiency, bool) or not isinstance(efficiency, int | float) or not 0.0 < efficiency <= 1.0:
-        raise MachineRecordError(where, f"{field}.inverter_efficiency", efficiency, "must be in (0, 1] (1)")
-    return MachineAxis(name, plant, float(efficiency))
+    eta = checked(
+        efficiency,
+        f"{field}.inverter_efficiency",
+        where,
+        MachineRecordError,
+        unit="1",
+        refusal=efficiency_refusal,
+    )
+    return MachineAxis(name, plant, eta)
 
 
 def _plant(value: Any, field: str, path: Path, where: str) -> Plant:
@@ -192,23 +198,27 @@ def _bus(table: Any, where: str) -> MachineBus:
     values: dict[str, float] = {}
     for key in _BUS_KEYS:
         parameter = known[f"dc_bus.{key}"]
-        value = table.get(key, parameter.default)
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise MachineRecordError(
-                where, parameter.name, value, f"must be a finite number ({parameter.unit})"
-            )
-        if (reason := parameter.refusal(float(value))) is not None:
-            raise MachineRecordError(where, parameter.name, value, reason)
-        values[key] = float(value)
-    efficiency = table.get("supply_efficiency", 1.0)
-    if isinstance(efficiency, bool) or not isinstance(efficiency, int | float) or not 0.0 < efficiency <= 1.0:
-        raise MachineRecordError(where, "dc_bus.supply_efficiency", efficiency, "must be in (0, 1] (1)")
-    if supply == "rectifier" and "supply_efficiency" in table:
-        raise MachineRecordError(
-            where, "dc_bus.supply_efficiency", efficiency, "only a regenerative supply has one"
+        values[key] = checked(
+            table.get(key, parameter.default),
+            parameter.name,
+            where,
+            MachineRecordError,
+            unit=parameter.unit,
+            refusal=parameter.refusal,
         )
+    field = "dc_bus.supply_efficiency"
+    efficiency = checked(
+        table.get("supply_efficiency", 1.0),
+        field,
+        where,
+        MachineRecordError,
+        unit="1",
+        refusal=efficiency_refusal,
+    )
+    if supply == "rectifier" and "supply_efficiency" in table:
+        raise MachineRecordError(where, field, efficiency, "only a regenerative supply has one")
     try:
         bus = DcBus(**values)
     except InputError as error:
         raise MachineRecordError(where, error.field, error.value, error.reason) from None
-    return MachineBus(supply, bus, float(efficiency))
+    return MachineBus(supply, bus, efficiency)

@@ -32,7 +32,6 @@ inside ``[0, period]``.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -47,7 +46,7 @@ from .laws import PROFILES, Move, get_law, has_ramp_times
 from .machine import Machine, MachineRecordError, load_machine
 from .plant import AxisModel
 from .scenario import MAX_STEPS
-from .toml_file import named_record, number, read_toml, refuse_unknown
+from .toml_file import checked, named_record, number, read_toml, refuse_unknown
 
 __all__ = [
     "MAX_MOVES",
@@ -291,9 +290,7 @@ def _move(
     profile = table.get("profile")
     if profile not in PROFILES:
         raise ScenarioError(where, f"{field}.profile", profile, f"must be one of {', '.join(PROFILES)}")
-    distance = table.get("distance")
-    if isinstance(distance, bool) or not isinstance(distance, int | float) or not math.isfinite(distance):
-        raise ScenarioError(where, f"{field}.distance", distance, "must be a finite number (m or rad)")
+    distance = checked(table.get("distance"), f"{field}.distance", where, ScenarioError, unit="m or rad")
     if distance == 0.0:
         raise ScenarioError(where, f"{field}.distance", distance, "must be != 0 (m or rad)")
 
@@ -327,7 +324,7 @@ def _move(
         name=names[k],
         axis=axis,
         profile=profile,
-        distance=float(distance),
+        distance=distance,
         duration=duration,
         bounds=bounds,
         t1_ratio=t1_ratio,
@@ -335,7 +332,8 @@ def _move(
         earliest=earliest,
         latest=latest,
         after=tuple(names.index(name) for name in after),
-        lead=_lead(table.get("lead", 0.0), f"{field}.lead", where),
+        # how long before its predecessors end a move may start, s (negative: how long it waits)
+        lead=checked(table.get("lead", 0.0), f"{field}.lead", where, ScenarioError, unit="s"),
     )
 
 
@@ -349,13 +347,6 @@ def _bounds(value: Any, duration: float, field: str, where: str) -> tuple[float,
     if not low <= duration <= high:
         raise ScenarioError(where, field, value, f"must have min <= duration = {duration} <= max (s)")
     return low, high
-
-
-def _lead(value: Any, field: str, where: str) -> float:
-    """How long before its predecessors end a move may start, s (negative: how long it waits)."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ScenarioError(where, field, value, "must be a finite number (s)")
-    return float(value)
 
 
 def _check_cycle(cycle: MachineCycle, where: str) -> None:

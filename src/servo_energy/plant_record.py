@@ -18,7 +18,7 @@ from typing import Any
 from .errors import InputError, PlantRecordError
 from .names import LINEAR_KINDS, TRANSMISSION_KINDS
 from .plant import Brake, Friction, Load, Motor, Plant, Transmission
-from .toml_file import read_toml
+from .toml_file import checked, read_toml
 
 __all__ = ["DATASHEET_KEYS", "datasheet_motor", "load_plant", "plant_from_mapping"]
 
@@ -228,11 +228,10 @@ def _drive(tables: Mapping[str, Mapping[str, Any]], where: str) -> tuple[tuple[s
             if parameter is None:
                 legal = ", ".join(n.split(".", 1)[1] for n in known if n.startswith(table + "."))
                 raise PlantRecordError(where, field, value, f"unknown key; [{table}] takes {legal}")
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise PlantRecordError(where, field, value, f"must be a finite number ({parameter.unit})")
-            if (reason := parameter.refusal(float(value))) is not None:
-                raise PlantRecordError(where, field, value, reason)
-            out.append((field, float(value)))
+            number = checked(
+                value, field, where, PlantRecordError, unit=parameter.unit, refusal=parameter.refusal
+            )
+            out.append((field, number))
     return tuple(out)
 
 
@@ -273,9 +272,7 @@ def _numbers(table: Mapping[str, Any], name: str, where: str) -> dict[str, float
         if key not in schema:
             raise PlantRecordError(where, field, value, "unknown key")
         _, rule, unit = schema[key]
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-            raise PlantRecordError(where, field, value, f"must be a finite number ({unit})")
-        number = float(value)
+        number = checked(value, field, where, PlantRecordError, unit=unit)
         if (
             rule == _POSITIVE
             and number <= 0.0

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import math
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 from .errors import RecordError
 
-__all__ = ["named_record", "number", "read_toml", "refuse_unknown"]
+__all__ = ["checked", "efficiency_refusal", "named_record", "number", "read_toml", "refuse_unknown"]
 
 
 def read_toml(path: str | Path, error: type[RecordError]) -> dict[str, Any]:
@@ -37,17 +37,39 @@ def refuse_unknown(
             raise error(where, f"{prefix}{key}", value, "unknown key")
 
 
+def checked(
+    value: Any,
+    field: str,
+    where: str,
+    error: type[RecordError],
+    *,
+    unit: str,
+    refusal: Callable[[float], str | None] | None = None,
+) -> float:
+    """``value`` as a float: a finite real number (not a bool) for which ``refusal`` gives no
+    reason, or ``error`` naming ``field``, the value and the reason (the unit in the text)."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise error(where, field, value, f"must be a finite number ({unit})")
+    if refusal is not None and (reason := refusal(float(value))) is not None:
+        raise error(where, field, value, reason)
+    return float(value)
+
+
 def number(
     value: Any, field: str, where: str, error: type[RecordError], *, unit: str, positive: bool = False
 ) -> float:
     """``value`` as a finite float (> 0 with ``positive``, else >= 0), or ``error``."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise error(where, field, value, f"must be a finite number ({unit})")
-    if positive and value <= 0.0:
+    found = checked(value, field, where, error, unit=unit)
+    if positive and found <= 0.0:
         raise error(where, field, value, f"must be > 0 ({unit})")
-    if value < 0.0:
+    if found < 0.0:
         raise error(where, field, value, f"must be >= 0 ({unit})")
-    return float(value)
+    return found
+
+
+def efficiency_refusal(value: float) -> str | None:
+    """Why ``value`` is no efficiency eta in (0, 1] (1), or None where it is one."""
+    return None if 0.0 < value <= 1.0 else "must be in (0, 1] (1)"
 
 
 def named_record(
