@@ -12,9 +12,10 @@ Each is then tested two ways (benchmarks/mutation_fork.py):
   the mutated body swapped into the live function in a forked child that runs only the tests
   that execute the mutated line (from a baseline coverage run), those that have killed most
   mutants so far first, then the fastest, stopping at the first failure;
-- on disk, for the rest (class bodies, constants imported elsewhere, a pytest error):
-  ``cosmic-ray mutate-and-test`` writes the mutant into the clone and runs all the given tests in
-  a fresh process.
+- on disk, for the rest (class bodies, constants imported elsewhere, a pytest error): the
+  mutant is written into a copy of the clone's ``src`` and all the given tests run in a fresh
+  pytest, ``-x``, in the order the fast path found likeliest to kill (the tests that killed most
+  mutants first), two such runs at a time by default, each outcome printed and saved as it ends.
 
 Killed when a test fails or times out (a loop), survived when the tests pass, uncovered when no
 test executes the line, incompetent when the mutant does not compile; mutations inside
@@ -29,6 +30,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import queue
 import random
 import shlex
 import shutil
@@ -36,7 +38,15 @@ import subprocess
 import sys
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
+
+try:
+    from cosmic_ray.mutating import mutate_code
+    from cosmic_ray.plugins import get_operator
+except ImportError:
+    sys.exit("mutation.py: cosmic-ray is not installed: pip install -e '.[mutation]'")
 
 ROOT = Path(__file__).resolve().parents[1]
 PYTEST = "-x -q -p no:cacheprovider -p no:warnings"
@@ -61,32 +71,92 @@ def mutants(work: Path, module: str, test_command: str) -> list[dict[str, object
     return [json.loads(line)[0]["mutations"][0] for line in dumped.stdout.splitlines() if line.strip()]
 
 
-def outcome(work: Path, mutation: dict[str, object], test_command: str) -> str:
-    """``killed``, ``survived`` or ``incompetent``: one mutant applied, tested and reverted."""
-    done = subprocess.run(
-        [
-            "cosmic-ray",
-            "mutate-and-test",
-            str(mutation["module_path"]),
-            str(mutation["operator_name"]),
-            str(mutation["occurrence"]),
-            test_command,
-        ],
-        cwd=work,
-        capture_output=True,
-        text=True,
-        check=False,
-    )
-    result = json.loads(done.stdout.strip().splitlines()[-1])
-    if result.get("worker_outcome") != "normal":
-        return "incompetent" if result.get("worker_outcome") in ("exception", "no-test") else "killed"
-    return "survived" if result.get("test_outcome") == "survived" else "killed"
+@dataclass(frozen=True)
+class DiskRun:
+    """What a disk run needs: the clone, the module's path in it, the tests (pytest arguments),
+    the fast path's kill order (a JSON file of test ids) and how long the tests may take (s)."""
+
+    work: Path
+    module: str
+    tests: list[str]
+    order: Path
+    timeout: float
+
+
+def disk_outcome(run: DiskRun, mutation: dict[str, object], tree: Path) -> str:
+    """``killed``, ``survived``, ``timeout`` or ``incompetent``: the mutant written into ``tree``
+    (a copy of the clone's ``src``, one per worker), the tests run ``-x`` in a fresh pytest in the
+    fast path's kill order (benchmarks/mutation_order.py), the source restored.  No bytecode is
+    written and the module's is removed first, so no run can load another's."""
+    source = tree / Path(run.module).relative_to("src")
+    original = source.read_text()
+    operator = get_operator(str(mutation["operator_name"]))()
+    mutated = mutate_code(original, operator, int(mutation["occurrence"]))  # type: ignore[call-overload]
+    if mutated is None:
+        return "incompetent"
+    try:
+        compile(mutated, str(source), "exec")
+    except SyntaxError:
+        return "incompetent"
+    for stale in source.parent.glob(f"__pycache__/{source.stem}.*.pyc"):
+        stale.unlink()
+    env = {
+        **os.environ,
+        "CI": "true",
+        "PYTHONPATH": f"{tree}{os.pathsep}{Path(__file__).parent}",
+        "PYTHONDONTWRITEBYTECODE": "1",
+        "MUTATION_ORDER": str(run.order),
+        "OPENBLAS_NUM_THREADS": "1",
+    }
+    command = [sys.executable, "-m", "pytest", *PYTEST.split(), "-p", "mutation_order"]
+    command += ["--basetemp", str(tree.parent / "tmp"), *run.tests]
+    source.write_text(mutated)
+    try:
+        done = subprocess.run(command, cwd=run.work, env=env, capture_output=True, timeout=run.timeout)
+    except subprocess.TimeoutExpired:
+        return "timeout"
+    finally:
+        source.write_text(original)
+    return "survived" if done.returncode == 0 else "killed"
+
+
+def disk_outcomes(
+    run: DiskRun, chosen: list[dict[str, object]], outcomes: list[str], parallel: int, json_path: Path | None
+) -> int:
+    """Test every mutant whose outcome is ``disk`` on disk, ``parallel`` at a time, each worker in
+    its own copy of ``src``; each outcome is printed and saved (:func:`save`) as it ends.  Returns
+    how many there were."""
+    waiting = [index for index, o in enumerate(outcomes) if o == "disk"]
+    trees: queue.Queue[Path] = queue.Queue()
+    for worker in range(parallel):
+        tree = run.work / f"disk{worker}" / "src"
+        shutil.copytree(run.work / "src", tree, ignore=shutil.ignore_patterns("__pycache__"))
+        trees.put(tree)
+
+    def test(index: int) -> tuple[int, str]:
+        tree = trees.get()
+        try:
+            return index, disk_outcome(run, chosen[index], tree)
+        finally:
+            trees.put(tree)
+
+    with ThreadPoolExecutor(max_workers=parallel) as pool:
+        for done, (index, found) in enumerate(pool.map(test, waiting), start=1):
+            outcomes[index] = found
+            save(json_path, chosen, outcomes)
+            line = chosen[index]["start_pos"][0]  # type: ignore[index]
+            print(
+                f"disk {done}/{len(waiting)}: line {line} {chosen[index]['operator_name']}: {found}",
+                flush=True,
+            )
+    return len(waiting)
 
 
 def fast_outcomes(
     work: Path, module: str, test_args: list[str], chosen: list[dict[str, object]], parallel: int
-) -> list[str]:
-    """Each mutant's outcome on the fast path (benchmarks/mutation_fork.py, run in the clone)."""
+) -> tuple[list[str], dict[str, object]]:
+    """Each mutant's outcome on the fast path (benchmarks/mutation_fork.py, run in the clone), and
+    the fork's whole results (the baseline's failures and seconds, the kill order)."""
     plan, results = work / "mutation_plan.json", work / "mutation_results.json"
     plan.write_text(
         json.dumps({"module_path": module, "pytest": test_args, "mutants": chosen, "parallel": parallel})
@@ -97,7 +167,7 @@ def fast_outcomes(
     found = json.loads(results.read_text())
     if found["baseline_failed"]:
         print(f"left out, failing unmutated: {', '.join(found['baseline_failed'])}")
-    return [str(m["outcome"]) for m in found["mutants"]]
+    return [str(m["outcome"]) for m in found["mutants"]], found
 
 
 def main() -> None:
@@ -111,13 +181,13 @@ def main() -> None:
     parser.add_argument(
         "--lines", help="only the mutants on these lines, e.g. 233,285 (check that a new test kills them)"
     )
-    parser.add_argument("--parallel", type=int, default=2, help="fast-path children at a time (default 2)")
+    parser.add_argument(
+        "--parallel", type=int, default=2, help="mutants tested at a time, in memory or on disk (default 2)"
+    )
     parser.add_argument(
         "--json", type=Path, help="write every mutant and its outcome here, updated as each disk run ends"
     )
     args = parser.parse_args()
-    if shutil.which("cosmic-ray") is None:
-        sys.exit("mutation.py: cosmic-ray is not installed: pip install -e '.[mutation]'")
     started = time.monotonic()
     with tempfile.TemporaryDirectory(prefix="servo_energy_mutation_") as scratch:
         work = Path(scratch) / "repo"
@@ -133,21 +203,18 @@ def main() -> None:
             if args.sample is None
             else random.Random(args.seed).sample(found, min(args.sample, len(found)))
         )
-        outcomes = fast_outcomes(work, args.module, shlex.split(args.pytest), chosen, args.parallel)
+        tests = shlex.split(args.pytest)
+        outcomes, fast = fast_outcomes(work, args.module, tests, chosen, args.parallel)
         save(args.json, chosen, outcomes)
-        on_disk = [index for index, o in enumerate(outcomes) if o == "disk"]
-        for done, index in enumerate(on_disk, start=1):
-            outcomes[index] = outcome(work, chosen[index], command)
-            save(args.json, chosen, outcomes)
-            line = chosen[index]["start_pos"][0]  # type: ignore[index]
-            print(
-                f"disk {done}/{len(on_disk)}: line {line} {chosen[index]['operator_name']}: "
-                f"{outcomes[index]}",
-                flush=True,
-            )
+        order = work / "kill_order.json"
+        order.write_text(json.dumps(fast["kill_order"]))
+        timeout = 60.0 + 5.0 * float(fast["baseline_seconds"])  # type: ignore[arg-type]
+        on_disk = disk_outcomes(
+            DiskRun(work, args.module, tests, order, timeout), chosen, outcomes, args.parallel, args.json
+        )
         lines = (work / args.module).read_text().splitlines()
     report(args.module, len(found), args.seed if args.sample else None, chosen, outcomes, lines)
-    print(f"{len(on_disk)} mutants tested on disk; {time.monotonic() - started:.0f} s in all")
+    print(f"{on_disk} mutants tested on disk; {time.monotonic() - started:.0f} s in all")
 
 
 def save(path: Path | None, chosen: list[dict[str, object]], outcomes: list[str]) -> None:

@@ -38,10 +38,11 @@ from pathlib import Path
 from typing import Any
 
 import coverage
-import hypothesis
 import pytest
 from cosmic_ray.mutating import mutate_code
 from cosmic_ray.plugins import get_operator
+
+from mutation_order import no_shrinking
 
 PYTEST = ["-x", "-q", "-p", "no:cacheprovider", "-p", "no:warnings"]
 COLLECT = ["--collect-only", "-q", "-p", "no:cacheprovider"]
@@ -300,7 +301,7 @@ def start(job: Job, tests: list[str], module: types.ModuleType, scratch: Path) -
             vars(module).update(changed)
         for function, code in job.swaps:
             function.__code__ = code
-        _no_shrinking()
+        no_shrinking()
         plugin = FirstFailure(first_failure(scratch, job))
         work = scratch / f"mutant{job.index}"
         status = _silenced(lambda: pytest.main([*PYTEST, "--basetemp", str(work), *tests], plugins=[plugin]))
@@ -308,18 +309,28 @@ def start(job: Job, tests: list[str], module: types.ModuleType, scratch: Path) -
     return child
 
 
+def kill_order(tests: list[str], kills: dict[str, int], durations: dict[str, float]) -> list[str]:
+    """``tests``, those that have killed most mutants first, then the fastest."""
+    return sorted(tests, key=lambda t: (-kills.get(t, 0), durations.get(t, 0.0)))
+
+
 def run_jobs(
-    jobs: list[Job], durations: dict[str, float], module: types.ModuleType, scratch: Path, parallel: int
+    jobs: list[Job],
+    durations: dict[str, float],
+    kills: dict[str, int],
+    module: types.ModuleType,
+    scratch: Path,
+    parallel: int,
 ) -> Iterator[tuple[int, str]]:
-    """``(index, killed | survived | timeout | disk)`` for each job, ``parallel`` children at a time, each
-    running first the tests that have killed most mutants so far, then the fastest."""
+    """``(index, killed | survived | timeout | disk)`` for each job, ``parallel`` children at a
+    time, each running its tests in :func:`kill_order`; ``kills`` (test id -> mutants it killed)
+    is counted up as they end."""
     waiting = list(reversed(jobs))
     running: dict[int, tuple[Job, float]] = {}
-    kills: dict[str, int] = {}
     while waiting or running:
         while waiting and len(running) < parallel:
             job = waiting.pop()
-            tests = sorted(job.tests, key=lambda t: (-kills.get(t, 0), durations.get(t, 0.0)))
+            tests = kill_order(job.tests, kills, durations)
             child = start(job, tests, module, scratch)
             running[child] = (job, time.monotonic() + job.timeout)
         time.sleep(0.01)
@@ -336,14 +347,6 @@ def run_jobs(
                 os.waitpid(child, 0)
                 del running[child]
                 yield job.index, "timeout"
-
-
-def _no_shrinking() -> None:
-    """Hypothesis's current profile without shrinking: a failure is all a mutant needs."""
-    current = hypothesis.settings()
-    phases = [p for p in current.phases if p not in (hypothesis.Phase.shrink, hypothesis.Phase.explain)]
-    hypothesis.settings.register_profile("mutant", parent=current, phases=phases, report_multiple_bugs=False)
-    hypothesis.settings.load_profile("mutant")
 
 
 def main() -> None:
@@ -374,7 +377,8 @@ def main() -> None:
             jobs.append(job)
         else:
             outcomes[index] = job
-    for index, outcome in run_jobs(jobs, durations, module, scratch, plan["parallel"]):
+    kills: dict[str, int] = {}
+    for index, outcome in run_jobs(jobs, durations, kills, module, scratch, plan["parallel"]):
         outcomes[index] = outcome
         mutation = plan["mutants"][index]
         print(
@@ -383,7 +387,17 @@ def main() -> None:
             flush=True,
         )
     results = [{**m, "outcome": outcomes[i]} for i, m in enumerate(plan["mutants"])]
-    Path(sys.argv[2]).write_text(json.dumps({"baseline_failed": sorted(failed), "mutants": results}))
+    order = kill_order(sorted(set(durations) - failed), kills, durations)
+    Path(sys.argv[2]).write_text(
+        json.dumps(
+            {
+                "baseline_failed": sorted(failed),
+                "baseline_seconds": sum(durations.values()),
+                "mutants": results,
+                "kill_order": order,
+            }
+        )
+    )
 
 
 def prepare(
