@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from conftest import PLANTS, axes, gauss_legendre, moves, phase_mesh
 from servo_energy.coefficients import current_voltage, move_coefficients, round_trip
-from servo_energy.energy import motor_peaks, move_energy, report
+from servo_energy.energy import Peaks, motor_peaks, move_energy, report
 from servo_energy.laws import PROFILES, get_law
 from servo_energy.plant import AxisModel
 from servo_energy.plant_record import load_plant
@@ -124,6 +124,32 @@ def test_peaks_of_a_trapezoid_are_at_its_phase_boundaries() -> None:
     assert float(peaks.speed) == pytest.approx(v0 / 0.01, rel=1e-12)
     expected = 0.01 * (axis.equivalent_inertia * v0 / 0.25 + 5.0 * v0 + 50.0)
     assert float(peaks.torque) == pytest.approx(expected, rel=1e-9)
+
+
+def test_a_peak_is_infeasible_by_its_relative_excess_over_each_limit() -> None:
+    """``margins = max(speed / max_speed, torque / max_torque, rms / rated_torque) - 1``, by hand:
+    each limit alone, all three, an RMS not asked for, and feasible up to a 1e-12 excess."""
+    bare = AxisModel(0.01, 1e-3, 20.0, 5.0, 50.0, 0.0, 0.5, 0.5, 1.0)
+    peaks = Peaks(torque=np.array([3.0, 1.0]), speed=np.array([150.0, 50.0]), rms=np.array([0.5, 2.5]))
+    assert peaks.margins(bare).tolist() == [-np.inf, -np.inf] and peaks.feasible(bare).tolist() == [
+        True,
+        True,
+    ]
+    for limit, expected in (
+        ({"max_speed": 100.0}, [0.5, -0.5]),
+        ({"max_torque": 2.0}, [0.5, -0.5]),
+        ({"rated_torque": 2.0}, [-0.75, 0.25]),
+        ({"max_speed": 300.0, "max_torque": 4.0, "rated_torque": 2.0}, [-0.25, 0.25]),
+    ):
+        limited = replace(bare, **limit)
+        np.testing.assert_allclose(peaks.margins(limited), expected, rtol=1e-15)
+        assert peaks.feasible(limited).tolist() == [e <= 0.0 for e in expected]
+    unasked = Peaks(peaks.torque, peaks.speed)  # no RMS: a rated torque does not apply
+    assert unasked.margins(replace(bare, rated_torque=2.0)).tolist() == [-np.inf, -np.inf]
+    at_limit = replace(bare, max_speed=100.0)
+    for excess, feasible in ((0.0, True), (5e-13, True), (2e-12, False), (1e-9, False)):
+        edge = Peaks(np.zeros(1), np.array([100.0 * (1.0 + excess)]))
+        assert edge.feasible(at_limit).tolist() == [feasible], excess
 
 
 def test_vectorised_energy_equals_the_scalar_one() -> None:
