@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from conftest import PLANTS, axes, gauss_legendre, moves, phase_mesh
 from servo_energy.coefficients import move_coefficients, round_trip
 from servo_energy.energy import motor_peaks, move_energy, report, rms_torque
-from servo_energy.laws import get_law
+from servo_energy.laws import PROFILES, get_law
 from servo_energy.piecewise import move_profile
 from servo_energy.plant import AxisModel
 from servo_energy.plant_record import load_plant
@@ -114,6 +114,21 @@ def test_a_lossless_axis_reproduces_the_papers_closed_form(data: st.DataObject) 
     dwell = data.draw(st.floats(0.05, 2.0))
     rms = float(rms_torque(axis, move, dwell))
     assert float(cycle_energy(axis, move, dwell).rms_torque) == pytest.approx(rms, rel=1e-9)
+
+
+@pytest.mark.parametrize("name", PROFILES)
+def test_rms_torque_of_a_lifting_axis_with_friction_from_first_principles(name: str) -> None:
+    """``rms = sqrt((int tau_fwd^2 + int tau_ret^2 + 2 dwell (Kr G)^2) / (2 (T + dwell)))``, the
+    integrals by quadrature of the load dynamics: gravity, Coulomb and viscous friction together,
+    where the forward and return moves differ (a random draw seldom has all three)."""
+    axis = AxisModel(0.01, 1e-3, 20.0, 5.0, 50.0, 98.1, 0.5, 0.5, 1.0)
+    law = get_law(name, round_trip(axis))
+    move = law.plan(0.4, 1.1, 0.3, 0.2) if law.has_ramp_times else law.plan(0.4, 1.1)
+    dwell = 0.3
+    squared = sum(reference(axis, move, d)[2] for d in (1, -1)) + 2 * dwell * (0.01 * 98.1) ** 2
+    expected = np.sqrt(squared / (2 * (1.1 + dwell)))
+    assert float(rms_torque(axis, move, dwell)) == pytest.approx(expected, rel=1e-9)
+    assert float(cycle_energy(axis, move, dwell).rms_torque) == pytest.approx(expected, rel=1e-9)
 
 
 def test_holding_current_is_in_the_cycle() -> None:
