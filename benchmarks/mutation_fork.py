@@ -7,10 +7,10 @@ Then each mutant is compiled from cosmic-ray's mutated source and, when the chan
 function's body, applied by swapping that function's ``__code__`` (every reference to the function
 sees it; a changed default or module constant is set in place too) in a forked child that runs,
 ``-x``, only the tests that execute the mutated line, those that have killed most mutants so far
-first.  A mutant the swap cannot express (a class body, a constant another module imported, a
-function body that already ran while the package was imported or the tests collected, such as a
-registry's instances: swapped in afterwards it would change nothing) is returned as ``disk``:
-mutation.py tests it the slow way, on disk in a fresh process.
+first, hypothesis without shrinking.  A mutant the swap cannot express (a class body, a constant
+another module imported, a function body that already ran while the package was imported or the
+tests collected, such as a registry's instances: swapped in afterwards it would change nothing) is
+returned as ``disk``: mutation.py tests it the slow way, on disk in a fresh process.
 
 Outcomes: ``killed`` (a test failed), ``survived`` (the covering tests pass), ``uncovered`` (no
 test executes the line: survived without a run), ``annotation`` (the mutation is inside an
@@ -41,8 +41,6 @@ import coverage
 import pytest
 from cosmic_ray.mutating import mutate_code
 from cosmic_ray.plugins import get_operator
-
-from mutation_order import no_shrinking
 
 PYTEST = ["-x", "-q", "-p", "no:cacheprovider", "-p", "no:warnings"]
 COLLECT = ["--collect-only", "-q", "-p", "no:cacheprovider"]
@@ -301,7 +299,6 @@ def start(job: Job, tests: list[str], module: types.ModuleType, scratch: Path) -
             vars(module).update(changed)
         for function, code in job.swaps:
             function.__code__ = code
-        no_shrinking()
         plugin = FirstFailure(first_failure(scratch, job))
         work = scratch / f"mutant{job.index}"
         status = _silenced(lambda: pytest.main([*PYTEST, "--basetemp", str(work), *tests], plugins=[plugin]))
@@ -361,8 +358,10 @@ def main() -> None:
     scratch = Path(sys.argv[1]).resolve().parent / "mutation_fork"  # removed with the clone
     scratch.mkdir(exist_ok=True)
     args = plan["pytest"]
-    # import the tests once in this process, so that every child starts collected
-    _silenced(lambda: pytest.main([*COLLECT, *args]))
+    # import the tests once in this process, so that every child starts collected; with
+    # benchmarks/mutation_order.py loaded, whose no-shrinking profile is in force before the test
+    # modules are imported (a test's own @settings takes the profile current at its import)
+    _silenced(lambda: pytest.main([*COLLECT, "-p", "mutation_order", *args]))
     began = time.monotonic()
     found = baseline(source, args, scratch / "baseline")
     found["collection"] = collection_lines(source, args, scratch)
