@@ -338,7 +338,10 @@ def run_jobs(
                 failure = first_failure(scratch, job)
                 if failure.exists():
                     kills[failure.read_text()] = kills.get(failure.read_text(), 0) + 1
-                yield job.index, {0: "survived", 1: "killed"}.get(os.waitstatus_to_exitcode(status), "disk")
+                code = os.waitstatus_to_exitcode(status)
+                if code not in (0, 1):  # pytest's own error, a signal (negative), 99: not in memory
+                    print(f"mutant {job.index}: its child ended with status {code}", flush=True)
+                yield job.index, {0: "survived", 1: "killed"}.get(code, "disk")
             elif time.monotonic() > deadline:
                 os.kill(child, signal.SIGKILL)
                 os.waitpid(child, 0)
