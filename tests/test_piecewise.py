@@ -21,7 +21,7 @@ from servo_energy.laws import PROFILES, get_law
 from servo_energy.piecewise import move_profile
 from servo_energy.plant import AxisModel
 from servo_energy.plant_record import load_plant
-from servo_energy.regeneration import BusModel, CycleEnergy, Policy, cycle_energy
+from servo_energy.regeneration import DEFAULT_BUS, BusModel, CycleEnergy, Policy, cycle_energy
 
 
 def first_principles(axis: AxisModel, move, direction: int):  # type: ignore[no-untyped-def]
@@ -129,6 +129,26 @@ def test_rms_torque_of_a_lifting_axis_with_friction_from_first_principles(name: 
     expected = np.sqrt(squared / (2 * (1.1 + dwell)))
     assert float(rms_torque(axis, move, dwell)) == pytest.approx(expected, rel=1e-9)
     assert float(cycle_energy(axis, move, dwell).rms_torque) == pytest.approx(expected, rel=1e-9)
+
+
+def test_a_lossless_axis_prices_every_policy_but_net_from_its_pieces() -> None:
+    """Only ``net`` is the paper's closed form: on a frictionless lifting axis, whose return move
+    gives back most of ``m g L``, the report's round trip under each policy is the cycle's pieces
+    priced under it, and ``consumed`` exceeds ``net`` by the regenerated energy."""
+    axis = AxisModel(0.01, 1e-3, 20.0, 0.0, 0.0, 98.1, 0.5, 0.5, 1.0)
+    move = get_law("cycloidal").plan(0.4, 0.8, 0.2)
+    cycle = cycle_energy(axis, move, 0.0)
+    assert float(cycle.regenerated) > 0.5 * 98.1 * 0.4  # J: most of the lift comes back
+    for text in ("net", "consumed", "efficiency:0.4", "bus"):
+        policy = Policy.parse(text)
+        found = report(axis, move, policy=policy)
+        assert float(found.energy_round_trip) == pytest.approx(
+            float(cycle.priced(policy, DEFAULT_BUS)), rel=1e-9
+        )
+    consumed, net = (
+        float(report(axis, move, policy=Policy.parse(p)).energy_round_trip) for p in ("consumed", "net")
+    )
+    assert consumed - net == pytest.approx(float(cycle.regenerated), rel=1e-9)
 
 
 def test_holding_current_is_in_the_cycle() -> None:
