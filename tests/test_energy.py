@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from conftest import PLANTS, axes, gauss_legendre, moves, phase_mesh
 from servo_energy.coefficients import current_voltage, move_coefficients, round_trip
-from servo_energy.energy import Peaks, motor_peaks, move_energy, report
+from servo_energy.energy import Peaks, motor_peaks, move_energy, report, rms_torque
 from servo_energy.laws import PROFILES, get_law
 from servo_energy.plant import AxisModel
 from servo_energy.plant_record import load_plant
@@ -150,6 +150,32 @@ def test_a_peak_is_infeasible_by_its_relative_excess_over_each_limit() -> None:
     for excess, feasible in ((0.0, True), (5e-13, True), (2e-12, False), (1e-9, False)):
         edge = Peaks(np.zeros(1), np.array([100.0 * (1.0 + excess)]))
         assert edge.feasible(at_limit).tolist() == [feasible], excess
+
+
+@pytest.mark.parametrize("profile", PROFILES)
+@pytest.mark.parametrize("gravity", [98.1, -98.1])
+def test_holding_the_load_between_moves_never_raises_the_peak(profile: str, gravity: float) -> None:
+    """The dwells hold ``Kr |G|``: brute force over both moves and the dwells agrees with the
+    closed-form peak, which never needs the dwells (each move starts from rest against G)."""
+    axis = AxisModel(0.01, 1e-3, 20.0, 5.0, 2.0, gravity, 0.5, 0.5, 1.0)
+    law = get_law(profile, round_trip(axis))
+    move = law.plan(0.4, 2.0, 0.8, 0.8) if law.has_ramp_times else law.plan(0.4, 2.0)
+    torque, _ = dense_peaks(axis, move)
+    held = max(torque, 0.01 * abs(gravity))
+    assert float(motor_peaks(axis, move, dwell=0.5).torque) == pytest.approx(held, rel=1e-6)
+
+
+def test_a_rated_torque_on_a_lossless_axis_bounds_the_rms_torque() -> None:
+    """``rms`` is given where a ``rated_torque`` asks for it (and only there): the cycle's RMS
+    torque in closed form, feasible up to the rating, not past it."""
+    axis = AxisModel(0.01, 1e-3, 20.0, 5.0, 50.0, 98.1, 0.5, 0.5, 1.0)
+    move = get_law("cycloidal").plan(0.4, 1.1, 0.3)
+    assert motor_peaks(axis, move, 0.3).rms is None
+    rms = float(rms_torque(axis, move, 0.3))
+    for rating, feasible in ((rms * (1 + 1e-9), True), (rms * (1 - 1e-9), False)):
+        peaks = motor_peaks(replace(axis, rated_torque=rating), move, 0.3)
+        assert float(peaks.rms) == pytest.approx(rms, rel=1e-15)
+        assert bool(peaks.feasible(replace(axis, rated_torque=rating))) is feasible
 
 
 def test_vectorised_energy_equals_the_scalar_one() -> None:

@@ -117,7 +117,10 @@ def motor_peaks(axis: AxisModel, move: Move, dwell: Real = 0.0) -> Peaks:
     Exact, without sampling: a smooth function's extremes lie at its phases' ends or
     where its derivative vanishes, and each law gives those times in closed form.  The
     return move is the forward move mirrored, so its torque is the same expression with
-    the return move's constant force.  A sweep is evaluated ``PEAK_CHUNK`` moves at a time.
+    the return move's constant force.  Holding the load between the moves takes ``Kr |G|``, never
+    more than a move's start from rest: ``Kr (J_eq a(0) + F_s + dir G)`` with ``a(0) >= 0`` along
+    the motion, the larger of the two directions ``Kr (J_eq a(0) + F_s + |G|)``.  A sweep is
+    evaluated ``PEAK_CHUNK`` moves at a time.
     A lossy or unbalanced axis takes them from its piecewise profile
     (:func:`servo_energy.piecewise.move_profile`: exact there too for a constant gravity;
     sampled at the quadrature nodes and the cuts for an unbalanced load).
@@ -125,10 +128,6 @@ def motor_peaks(axis: AxisModel, move: Move, dwell: Real = 0.0) -> Peaks:
     if not axis.lossless:
         return cycle_peaks(axis, move, cycle_energy(axis, move, dwell))
     found = _lossless_peaks(axis, move)
-    if np.any(np.asarray(dwell) > 0.0):  # holding against gravity between the moves
-        found = replace(
-            found, torque=np.maximum(found.torque, np.abs(np.asarray(axis.ratio) * axis.gravity_force))
-        )
     if axis.rated_torque is None:
         return found
     return replace(found, rms=np.broadcast_to(rms_torque(axis, move, dwell), np.shape(found.torque)))
@@ -161,7 +160,6 @@ def _flat_part(record, shape: tuple[int, ...], part: slice):  # type: ignore[no-
         f.name: np.broadcast_to(value, shape).reshape(-1)[part]
         for f in fields(record)
         if isinstance(value := getattr(record, f.name), float | int | np.ndarray)
-        and not isinstance(value, bool)
     }
     return replace(record, **changes)
 
