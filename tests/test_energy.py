@@ -171,6 +171,8 @@ def test_a_rated_torque_on_a_lossless_axis_bounds_the_rms_torque() -> None:
     axis = AxisModel(0.01, 1e-3, 20.0, 5.0, 50.0, 98.1, 0.5, 0.5, 1.0)
     move = get_law("cycloidal").plan(0.4, 1.1, 0.3)
     assert motor_peaks(axis, move, 0.3).rms is None
+    rated = replace(axis, rated_torque=1.0)  # no dwell by default: the moves' RMS alone
+    assert float(motor_peaks(rated, move).rms) == pytest.approx(float(rms_torque(axis, move, 0.0)), rel=1e-15)
     rms = float(rms_torque(axis, move, 0.3))
     for rating, feasible in ((rms * (1 + 1e-9), True), (rms * (1 - 1e-9), False)):
         peaks = motor_peaks(replace(axis, rated_torque=rating), move, 0.3)

@@ -128,6 +128,8 @@ def test_rms_torque_of_a_lifting_axis_with_friction_from_first_principles(name: 
     squared = sum(reference(axis, move, d)[2] for d in (1, -1)) + 2 * dwell * (0.01 * 98.1) ** 2
     expected = np.sqrt(squared / (2 * (1.1 + dwell)))
     assert float(rms_torque(axis, move, dwell)) == pytest.approx(expected, rel=1e-9)
+    moves_only = sum(reference(axis, move, d)[2] for d in (1, -1)) / (2 * 1.1)  # no dwell by default
+    assert float(rms_torque(axis, move)) == pytest.approx(np.sqrt(moves_only), rel=1e-9)
     assert float(cycle_energy(axis, move, dwell).rms_torque) == pytest.approx(expected, rel=1e-9)
 
 
