@@ -45,6 +45,8 @@ from pathlib import Path
 try:
     from cosmic_ray.mutating import mutate_code
     from cosmic_ray.plugins import get_operator
+
+    from mutation_fork import TIMEOUT_FACTOR
 except ImportError:
     sys.exit("mutation.py: cosmic-ray is not installed: pip install -e '.[mutation]'")
 
@@ -84,7 +86,8 @@ class DiskRun:
 
 
 def disk_outcome(run: DiskRun, mutation: dict[str, object], tree: Path) -> str:
-    """``killed``, ``survived``, ``timeout`` or ``incompetent``: the mutant written into ``tree``
+    """``killed``, ``survived`` or ``timeout`` (the fast path has already set aside the mutants
+    that do not compile): the mutant written into ``tree``
     (a copy of the clone's ``src``, one per worker), the tests run ``-x`` in a fresh pytest in the
     fast path's kill order (benchmarks/mutation_order.py), the source restored.  No bytecode is
     written and the module's is removed first, so no run can load another's."""
@@ -92,12 +95,6 @@ def disk_outcome(run: DiskRun, mutation: dict[str, object], tree: Path) -> str:
     original = source.read_text()
     operator = get_operator(str(mutation["operator_name"]))()
     mutated = mutate_code(original, operator, int(mutation["occurrence"]))  # type: ignore[call-overload]
-    if mutated is None:
-        return "incompetent"
-    try:
-        compile(mutated, str(source), "exec")
-    except SyntaxError:
-        return "incompetent"
     for stale in source.parent.glob(f"__pycache__/{source.stem}.*.pyc"):
         stale.unlink()
     env = {
@@ -208,7 +205,7 @@ def main() -> None:
         save(args.json, chosen, outcomes)
         order = work / "kill_order.json"
         order.write_text(json.dumps(fast["kill_order"]))
-        timeout = 60.0 + 5.0 * float(fast["baseline_seconds"])  # type: ignore[arg-type]
+        timeout = 60.0 + TIMEOUT_FACTOR * float(fast["baseline_seconds"])  # type: ignore[arg-type]
         on_disk = disk_outcomes(
             DiskRun(work, args.module, tests, order, timeout), chosen, outcomes, args.parallel, args.json
         )
