@@ -83,6 +83,18 @@ def test_at_rest_before_and_after_the_move_for_every_law(name: str) -> None:
     np.testing.assert_array_equal(kin.a, 0.0)
 
 
+def test_a_trapezoid_at_its_phase_boundaries_takes_the_phase_that_ends_there() -> None:
+    """The documented phases ``[0, t1]``, ``(t1, T - t3]``, ``(T - t3, T]``: where the trapezoid's
+    acceleration jumps, a sample on the boundary reads the earlier phase (what the planner FMU
+    outputs at a communication point that falls on t1).  L = 1.5 m, T = 1, t1 = t3 = 1/4 s:
+    v0 = 2 L / (2 T - t1 - t3) = 2 m/s, ramps of 8 m/s^2."""
+    move = get_law("trapezoidal").plan(1.5, 1.0, 0.25, 0.25)
+    kin = move.at_time(np.array([0.0, 0.25, 0.75, 1.0]))
+    np.testing.assert_array_equal(kin.a, [8.0, 8.0, 0.0, -8.0])
+    np.testing.assert_array_equal(kin.v, [0.0, 2.0, 2.0, 0.0])
+    np.testing.assert_array_equal(kin.q, [0.0, 0.25, 1.25, 1.5])
+
+
 @pytest.mark.parametrize(
     ("kwargs", "field", "value", "rule"),
     [
@@ -140,6 +152,18 @@ def test_published_closed_forms() -> None:
     assert cyc.int_v2 * span**2 / distance**2 == pytest.approx(4 * (duration - t1 - t3) + 1.5 * (t1 + t3))
     assert get_law("poly345").kv == pytest.approx(10 / 7)  # type: ignore[attr-defined]
     assert get_law("poly345").ka == pytest.approx(120 / 7)  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize("name", ["trapezoidal", "cycloidal"])
+@pytest.mark.parametrize("rho", [0.02, 0.2, 1.0 / 3.0, 0.45])
+def test_symmetric_shape_slopes_are_the_derivatives_of_the_shape_integrals(name: str, rho: float) -> None:
+    """``(dIv/drho, dIa/drho)`` along ``rho1 = rho3 = rho`` against a central difference of
+    ``shape_integrals(rho, rho)`` (step 1e-6 rho: truncation ~1e-12, rounding ~1e-10 relative)."""
+    law = get_law(name)
+    step = 1e-6 * rho
+    above, below = law.shape_integrals(rho + step, rho + step), law.shape_integrals(rho - step, rho - step)
+    numeric = [(hi - lo) / (2.0 * step) for hi, lo in zip(above, below, strict=True)]
+    assert law.symmetric_shape_slopes(rho) == pytest.approx(numeric, rel=1e-7, abs=1e-6)  # dIa = 0 at 1/3
 
 
 @given(st.one_of(st.just(0.0), log_uniform(1e-6, 1e3)))
