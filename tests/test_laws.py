@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import mpmath
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -11,7 +12,7 @@ from scipy.integrate import quad
 from conftest import gauss_legendre, log_uniform, phase_mesh
 from servo_energy.errors import InputError, ProfileError
 from servo_energy.laws import PROFILES, OptimalLaw, get_law
-from servo_energy.laws.optimal import cost_shape, shape_integrals
+from servo_energy.laws.optimal import cost_shape, cost_shape_slope, shape_integrals
 
 pytestmark = pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")  # reference quad noise
 
@@ -171,6 +172,66 @@ def test_optimal_cost_identity(x: float) -> None:
     """``4 x^2 Iv + Ia = 4 Phi`` ties the two integrals to the minimum cost."""
     iv, ia = shape_integrals(x)
     assert 4 * x * x * iv + ia == pytest.approx(4 * cost_shape(x), rel=1e-11)
+
+
+_HALF_ARGUMENTS = [1e-6, 1e-3, 0.05, 0.5, 1.0 - 1e-9, 1.0, 1.0 + 1e-9, 1.7, 10.0, 60.0, 300.0]
+"""x = w T / 2 on both sides of the series/tanh switch at 1, from the near-cubic to sharp boundary layers."""
+
+
+def _optimal_reference(x: float):  # type: ignore[no-untyped-def]
+    """The optimal law at 40 digits from its definition alone (L = T = 1, ``sigma = 2 t - 1``):
+    ``v = (cosh x - cosh(x sigma)) / D``, ``a = -2 x sinh(x sigma) / D``, ``D = cosh x - sinh(x)/x``,
+    and ``q(sigma) = 1/2 int_-1^sigma v``; the quadratures cut at the boundary layers' 1, 4, 16 / x."""
+    mpmath.mp.dps = 40
+    big = mpmath.mpf(x)
+    d = mpmath.cosh(big) - mpmath.sinh(big) / big
+
+    def v(s):  # type: ignore[no-untyped-def]
+        return (mpmath.cosh(big) - mpmath.cosh(big * s)) / d
+
+    def a(s):  # type: ignore[no-untyped-def]
+        return -2 * big * mpmath.sinh(big * s) / d
+
+    layers = [side * (1 - mpmath.mpf(k) / big) for k in (1, 4, 16) for side in (-1, 1) if k < big]
+
+    def integral(f, end=1.0):  # type: ignore[no-untyped-def]
+        cuts = sorted({mpmath.mpf(-1), mpmath.mpf(end), *(c for c in layers if c < end)})
+        return mpmath.quad(f, cuts) / 2
+
+    return v, a, integral
+
+
+@pytest.mark.parametrize("x", _HALF_ARGUMENTS)
+def test_optimal_shape_functions_against_40_digit_quadrature(x: float) -> None:
+    """``Iv = int v^2``, ``Ia = int a^2`` (L = T = 1) by quadrature of the definition;
+    ``Phi = (4 x^2 Iv + Ia) / 4`` and ``Psi^2 = 3 Phi - x Phi'`` (from ``d/dT (4 Phi(wT/2) / T^3) =
+    -4 Psi^2 / T^4``), Phi's closed form differentiated at 40 digits.  The series branch (x <= 1) is
+    the one rounding cannot reach, so every value must be exact to a few ulp."""
+    v, a, integral = _optimal_reference(x)
+    iv, ia = integral(lambda s: v(s) ** 2), integral(lambda s: a(s) ** 2)
+    phi = (4 * mpmath.mpf(x) ** 2 * iv + ia) / 4
+
+    def closed_phi(y):  # type: ignore[no-untyped-def]
+        return y**2 / (1 - mpmath.tanh(y) / y)
+
+    assert float(closed_phi(mpmath.mpf(x))) == pytest.approx(float(phi), rel=1e-15, abs=0)
+    psi = mpmath.sqrt(3 * phi - x * mpmath.diff(closed_phi, mpmath.mpf(x)))
+    assert [float(c) for c in shape_integrals(x)] == pytest.approx([float(iv), float(ia)], rel=2e-15, abs=0)
+    assert float(cost_shape(x)) == pytest.approx(float(phi), rel=2e-15, abs=0)
+    assert float(cost_shape_slope(x)) == pytest.approx(float(psi), rel=2e-15, abs=0)
+
+
+@pytest.mark.parametrize("x", _HALF_ARGUMENTS)
+def test_optimal_kinematics_against_40_digits(x: float) -> None:
+    """q, v, a of ``OptimalLaw(2 x).plan(1, 1)`` at both ends, inside the boundary layers and
+    inside the move, to a few ulp of their scales (L, the peak speed, the peak acceleration)."""
+    v, a, integral = _optimal_reference(x)
+    sigma = [-1.0, -0.999, -0.9, -0.5, 0.0, 0.3, 0.97, 0.9999, 1.0]
+    kin = OptimalLaw(2.0 * x).plan(1.0, 1.0).at_time((np.array(sigma) + 1.0) / 2.0)
+    peak_speed, peak_acceleration = float(v(0)), float(abs(a(1)))
+    np.testing.assert_allclose(kin.v, [float(v(s)) for s in sigma], rtol=0, atol=2e-15 * peak_speed)
+    np.testing.assert_allclose(kin.a, [float(a(s)) for s in sigma], rtol=0, atol=2e-15 * peak_acceleration)
+    np.testing.assert_allclose(kin.q, [float(integral(v, s)) for s in sigma], rtol=0, atol=2e-15)
 
 
 def test_optimal_law_limits() -> None:

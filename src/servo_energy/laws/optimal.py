@@ -36,8 +36,9 @@ from .base import Kinematics, MotionLaw, Move, at_rest_outside
 __all__ = ["OptimalLaw", "cost_shape", "cost_shape_slope", "shape_integrals"]
 
 _SERIES_LIMIT = 1.0
-_TERMS = 11  # x <= 1: the first omitted term is below 1/23! ~ 4e-23
-_FACT = [float(math.factorial(k)) for k in range(2 * _TERMS + 3)]
+_TERMS = 11  # series in x <= 1: the first omitted term is below 1e-20 of the sum
+_DOUBLED_TERMS = 14  # series in y = 2 x <= 2 (shape_integrals): likewise below 1e-20
+_FACT = [float(math.factorial(k)) for k in range(2 * _DOUBLED_TERMS)]
 
 
 def _split(x: Real) -> tuple[NDArray[np.bool_], FloatArray, FloatArray]:
@@ -100,8 +101,8 @@ def shape_integrals(x: Real) -> tuple[FloatArray, FloatArray]:
     """
     small, xs, xl = _split(x)
     x2 = xs * xs
-    m_over_x4 = sum((n - 1) * 4.0**n * x2 ** (n - 2) / _FACT[2 * n + 1] for n in range(2, _TERMS))
-    sinhc_minus_one = sum(4.0**n * x2 ** (n - 1) / _FACT[2 * n + 1] for n in range(1, _TERMS))
+    m_over_x4 = sum((n - 1) * 4.0**n * x2 ** (n - 2) / _FACT[2 * n + 1] for n in range(2, _DOUBLED_TERMS))
+    sinhc_minus_one = sum(4.0**n * x2 ** (n - 1) / _FACT[2 * n + 1] for n in range(1, _DOUBLED_TERMS))
     dn2 = _d_over_x2(xs) ** 2
     hl2, tl, s2 = _h(xl) ** 2, np.tanh(xl) / xl, _sech2(xl)
     int_v2 = np.where(small, m_over_x4 / dn2, (1.0 - 1.5 * tl + 0.5 * s2) / hl2)
