@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from conftest import axes, log_uniform
@@ -32,8 +32,9 @@ def energy_at(axis, law, distance, duration, rho=None):  # type: ignore[no-untyp
 def test_duration_optimum_beats_a_dense_grid(axis, name, distance, rho) -> None:  # type: ignore[no-untyped-def]
     law = get_law(name, round_trip(axis))
     ratio = rho if law.has_ramp_times else None
+    assume(not 0.0 < round_trip(axis).c4 < 1e-200)  # a gravity of ~1e-150 N: T* may overflow (tested below)
     if round_trip(axis).c4 == 0.0:
-        with pytest.raises(InputError, match="no finite minimum-energy T"):
+        with pytest.raises(InputError, match="c4 = 0.0: must be > 0 W"):
             optimize(axis, law, distance, "T", t1_ratio=ratio)
         return
     best = optimize(axis, law, distance, "T", t1_ratio=ratio)
@@ -187,6 +188,17 @@ def test_unreachable_limit_is_reported_infeasible() -> None:
     axis = _limited(max_torque=1.0)  # below Kr * f_s = 2.03 N m: no move can be done
     best = optimize(axis, get_law("trapezoidal"), 0.25, "T", t1_ratio=1 / 3)
     assert not bool(best.feasible)
+
+
+@pytest.mark.parametrize("mode", ["T", "both"])
+def test_a_constant_force_too_small_for_a_finite_optimum_is_refused_by_its_loss(mode: str) -> None:
+    """A gravity of 1e-155 N leaves the round trip's ``c4`` at 2e-314 W (> 0, subnormal): ``T*``
+    overflows, and the refusal gives that c4, not a zero force."""
+    axis = AxisModel(0.01, 0.1, 0.1, 1.0, 0.0, 1e-155, 1.0, 1.0, 1.0)
+    c4 = float(round_trip(axis).c4)
+    assert 0.0 < c4 < 1e-300
+    with pytest.raises(InputError, match=f"^c4 = {c4!r}: must be > 0 W, and large enough for a finite"):
+        optimize(axis, get_law("trapezoidal"), 0.25, mode, t1_ratio=0.25 if mode == "T" else None)
 
 
 def test_refusals_name_the_field() -> None:

@@ -227,7 +227,7 @@ def _unconstrained(
         best = optimal_duration(coefficients, law, distance, t1_ratio)
         if max_duration is not None:
             best = np.minimum(best, max_duration)
-        return _plan(law, distance, _finite(best), t1_ratio)
+        return _plan(law, distance, _finite(best, coefficients), t1_ratio)
     if not isinstance(law, ThreePhaseLaw):
         raise ProfileError("vary", mode, f"profile '{law.name}' has no ramp time; vary T")
     if mode == "t1":
@@ -243,18 +243,22 @@ def _unconstrained(
             bounded = best > max_duration
             best = np.where(bounded, max_duration, best)
             rho = np.where(bounded, optimal_ramp_fraction(coefficients, law, distance, best), rho)
-        return _plan(law, distance, _finite(best), rho)
+        return _plan(law, distance, _finite(best, coefficients), rho)
     return _asymmetric(coefficients, axis, law, distance, limits=False, max_duration=max_duration)
 
 
-def _finite(duration: FloatArray) -> FloatArray:
-    """Refuse a sweep with a plant that has no finite optimum (no constant force, c4 = 0)."""
-    if not np.all(np.isfinite(duration)):
+def _finite(duration: FloatArray, coefficients: EnergyCoefficients) -> FloatArray:
+    """Refuse a sweep with a plant that has no finite optimum: ``c4 = 0`` (no constant force), or
+    so small that ``T*`` overflows; the message gives the first such plant's ``c4``."""
+    finite = np.isfinite(duration)
+    if not np.all(finite):
+        c4 = np.broadcast_to(np.asarray(coefficients.c4, dtype=float), np.shape(duration))
         raise InputError(
-            "constant force",
-            0.0,
-            "is zero (no Coulomb friction, brake or gravity): energy falls as T grows, "
-            "so there is no finite minimum-energy T; fix T and vary t1",
+            "c4",
+            float(c4[~finite].flat[0]),
+            "must be > 0 W, and large enough for a finite minimum-energy T: it is the loss of the "
+            "constant force (Coulomb friction, brake or gravity), without which energy falls as T "
+            "grows; fix T and vary t1",
         )
     return duration
 
@@ -284,11 +288,11 @@ def optimal_duration(
 
     Scalable laws: ``T^2 = (c2 L^2 Iv + sqrt((c2 L^2 Iv)^2 + 12 c4 c1 L^2 Ia)) / (2 c4)``.
     Optimal law: root of ``sqrt(c4) T^2 = 2 L sqrt(c1) Psi(w T / 2)``.
-    ``inf`` where ``c4 = 0`` (no constant force: slower is always cheaper).
+    ``inf`` where ``c4 = 0`` (no constant force: slower is always cheaper) or so small that T overflows.
     """
     c1, c2, c4 = (np.asarray(c, dtype=float) for c in (coefficients.c1, coefficients.c2, coefficients.c4))
     length = np.asarray(distance, dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # c4 = 0 or tiny: inf (_finite)
         if isinstance(law, OptimalLaw):
             w = np.asarray(law.weight_ratio, dtype=float)
             cubic = (36.0 * c1 * length**2 / c4) ** 0.25
