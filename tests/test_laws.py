@@ -13,6 +13,7 @@ from conftest import gauss_legendre, log_uniform, phase_mesh
 from servo_energy.errors import InputError, ProfileError
 from servo_energy.laws import PROFILES, OptimalLaw, get_law
 from servo_energy.laws.optimal import cost_shape, cost_shape_slope, shape_integrals
+from servo_energy.piecewise import NODES
 
 pytestmark = pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")  # reference quad noise
 
@@ -232,6 +233,70 @@ def test_optimal_kinematics_against_40_digits(x: float) -> None:
     np.testing.assert_allclose(kin.v, [float(v(s)) for s in sigma], rtol=0, atol=2e-15 * peak_speed)
     np.testing.assert_allclose(kin.a, [float(a(s)) for s in sigma], rtol=0, atol=2e-15 * peak_acceleration)
     np.testing.assert_allclose(kin.q, [float(integral(v, s)) for s in sigma], rtol=0, atol=2e-15)
+
+
+def _jerk_residual(move, inertia: float, viscous: float, t: float) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+    """``J j + b a`` at ``t`` (j by a central difference of a, step 1e-6 T) and its scale."""
+    step = 1e-6 * float(move.duration)
+    a_lo, a_mid, a_hi = (float(move.at_time(t + d).a) for d in (-step, 0.0, step))
+    jerk = (a_hi - a_lo) / (2.0 * step)
+    return inertia * jerk + viscous * a_mid, inertia * abs(jerk) + viscous * abs(a_mid)
+
+
+@pytest.mark.parametrize(
+    ("weight", "inertia", "viscous"),
+    [(0.0, 0.1, 1.0), (0.02, 1.0, 3.0), (2.0, 0.1, 1.0), (20.0, 0.01, 1.0), (600.0, 1e-4, 1.0)],
+)
+def test_the_optimal_laws_critical_time_is_where_j_a_plus_b_v_is_stationary(
+    weight: float, inertia: float, viscous: float
+) -> None:
+    """``J j + b a = 0`` at the one critical time, inside the move (here ``|z| = J w / b < 1``),
+    for x = w T / 2 from the cubic through both branches to sharp layers."""
+    move = OptimalLaw(weight).plan(1.0, 1.0)
+    (t,) = move.law.critical_times(move, inertia, viscous)
+    assert 0.0 < float(t) < 0.5  # J a + b v peaks before T/2: a > 0 there
+    residual, scale = _jerk_residual(move, inertia, viscous, float(t))
+    assert abs(residual) < 1e-6 * scale
+
+
+@pytest.mark.parametrize(
+    ("weight", "inertia", "viscous"),
+    [(0.0, 1.0, 1.0), (2.0, 1.0, 1.0), (20.0, 0.1, 1.0), (2.0, 0.1, 0.0), (2.0, 0.0, 0.0)],
+)
+def test_the_optimal_law_without_a_stationary_point_gives_half_time(
+    weight: float, inertia: float, viscous: float
+) -> None:
+    """No root inside (``|z| >= 1``, ``|sigma| >= 1``, or ``b = 0``): the candidate is ``T / 2``."""
+    move = OptimalLaw(weight).plan(1.0, 2.0)
+    assert [float(t) for t in move.law.critical_times(move, inertia, viscous)] == [1.0]
+
+
+@pytest.mark.parametrize(("inertia", "viscous"), [(0.1, 1.0), (0.01, 5.0), (0.1, 0.0)])
+def test_the_cycloids_critical_times_are_where_j_a_plus_b_v_is_stationary(
+    inertia: float, viscous: float
+) -> None:
+    """One per ramp: ``J j + b a = 0`` inside the acceleration, then inside the deceleration."""
+    move = get_law("cycloidal").plan(1.0, 1.0, 0.3, 0.2)
+    up, down = (float(t) for t in move.law.critical_times(move, inertia, viscous))
+    assert 0.15 <= up < 0.3 and 0.9 <= down < 1.0  # j = -b a / J: after each ramp's peak |a|
+    for t in (up, down):
+        residual, scale = _jerk_residual(move, inertia, viscous, t)
+        assert abs(residual) <= 1e-6 * scale  # b = 0: at the peak |a|, where j = 0
+
+
+@pytest.mark.parametrize("x", [0.5, 3.0, 30.0, 300.0, 3000.0])
+def test_the_optimal_laws_quadrature_cuts_make_gauss_legendre_exact(x: float) -> None:
+    """``int v^2`` and ``int a^2`` by the piecewise module's Gauss-Legendre rule on the intervals
+    between the law's ``quadrature_cuts`` equal the closed forms to rounding, however thin the
+    boundary layers (width T / (2 x))."""
+    move = OptimalLaw(2.0 * x).plan(1.0, 1.0)
+    edges = np.unique([0.0, 1.0, *(float(c) for c in move.law.quadrature_cuts(move))])
+    nodes, weights = np.polynomial.legendre.leggauss(NODES)
+    lo, hi = edges[:-1, None], edges[1:, None]
+    t = (lo + hi) / 2.0 + (hi - lo) / 2.0 * nodes
+    kin = move.at_time(t)
+    quadrature = [float(np.sum((hi - lo) / 2.0 * weights * f**2)) for f in (kin.v, kin.a)]
+    assert quadrature == pytest.approx([float(c) for c in shape_integrals(x)], rel=1e-13, abs=0)
 
 
 def test_optimal_law_limits() -> None:
