@@ -243,34 +243,46 @@ def _jerk_residual(move, inertia: float, viscous: float, t: float) -> tuple[floa
     return inertia * jerk + viscous * a_mid, inertia * abs(jerk) + viscous * abs(a_mid)
 
 
+@pytest.mark.filterwarnings("error")  # no RuntimeWarning reaches a user
 @pytest.mark.parametrize(
     ("weight", "inertia", "viscous"),
-    [(0.0, 0.1, 1.0), (0.02, 1.0, 3.0), (2.0, 0.1, 1.0), (20.0, 0.01, 1.0), (600.0, 1e-4, 1.0)],
+    [
+        (0.0, 0.1, 1.0),
+        (0.02, 1.0, 3.0),
+        (2.0, 0.1, 1.0),
+        (3.0, 0.1, 1.0),
+        (20.0, 0.01, 1.0),
+        (600.0, 1e-4, 1.0),
+    ],
 )
 def test_the_optimal_laws_critical_time_is_where_j_a_plus_b_v_is_stationary(
     weight: float, inertia: float, viscous: float
 ) -> None:
     """``J j + b a = 0`` at the one critical time, inside the move (here ``|z| = J w / b < 1``),
-    for x = w T / 2 from the cubic through both branches to sharp layers."""
-    move = OptimalLaw(weight).plan(1.0, 1.0)
+    for x = w T / 2 from the cubic through both branches (T = 0.8 s: x = 0.8 and 1.2) to sharp
+    layers."""
+    move = OptimalLaw(weight).plan(1.0, 0.8)
     (t,) = move.law.critical_times(move, inertia, viscous)
-    assert 0.0 < float(t) < 0.5  # J a + b v peaks before T/2: a > 0 there
+    assert 0.0 < float(t) < 0.4  # J a + b v peaks before T/2: a > 0 there
     residual, scale = _jerk_residual(move, inertia, viscous, float(t))
     assert abs(residual) < 1e-6 * scale
 
 
+@pytest.mark.filterwarnings("error")
 @pytest.mark.parametrize(
     ("weight", "inertia", "viscous"),
-    [(0.0, 1.0, 1.0), (2.0, 1.0, 1.0), (20.0, 0.1, 1.0), (2.0, 0.1, 0.0), (2.0, 0.0, 0.0)],
+    [(0.0, 1.0, 1.0), (2.0, 1.0, 1.0), (20.0, 0.1, 1.0), (2.0, 0.5, 1.0), (2.0, 0.1, 0.0), (2.0, 0.0, 0.0)],
 )
 def test_the_optimal_law_without_a_stationary_point_gives_half_time(
     weight: float, inertia: float, viscous: float
 ) -> None:
-    """No root inside (``|z| >= 1``, ``|sigma| >= 1``, or ``b = 0``): the candidate is ``T / 2``."""
+    """No root inside (``|z| >= 1``, ``z = -1`` exactly among them, ``|sigma| >= 1``, or ``b = 0``):
+    the candidate is ``T / 2``."""
     move = OptimalLaw(weight).plan(1.0, 2.0)
     assert [float(t) for t in move.law.critical_times(move, inertia, viscous)] == [1.0]
 
 
+@pytest.mark.filterwarnings("error")
 @pytest.mark.parametrize(("inertia", "viscous"), [(0.1, 1.0), (0.01, 5.0), (0.1, 0.0)])
 def test_the_cycloids_critical_times_are_where_j_a_plus_b_v_is_stationary(
     inertia: float, viscous: float
