@@ -175,10 +175,9 @@ class OptimalLaw(MotionLaw):
         duration = np.asarray(move.duration, dtype=float)
         layers = int(min(_BOUNDARY_CUTS, math.ceil(float(np.max(x)))))
         cuts: list[Real] = []
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore"):
             for u in range(1, layers + 1):
-                sigma = np.clip(1.0 - u / x, 0.0, 1.0)  # x = 0: no layer, the cut falls on T / 2
-                sigma = np.where(np.isfinite(sigma), sigma, 0.0)
+                sigma = np.clip(1.0 - u / x, 0.0, 1.0)  # x = 0 in a sweep: -inf, no layer, the cut on T / 2
                 cuts += [duration * (1.0 + sigma) / 2.0, duration * (1.0 - sigma) / 2.0]
         return cuts
 
