@@ -15,10 +15,11 @@ from servo_energy.coefficients import round_trip
 from servo_energy.laws import PROFILES, get_law
 from servo_energy.plant import AxisModel
 
-# CI runs one fixed, reproducible set of examples; local runs explore new ones each time.
+# CI runs one fixed, reproducible set of examples; local runs explore new ones each time.  Neither
+# has a deadline: on a shared machine a slow example is load, not a bug.
 settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
-if os.environ.get("CI"):
-    settings.load_profile("ci")
+settings.register_profile("dev", deadline=None)
+settings.load_profile("ci" if os.environ.get("CI") else "dev")
 
 ROOT = Path(__file__).resolve().parents[1]
 PLANTS = ROOT / "plants"
