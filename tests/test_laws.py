@@ -271,7 +271,15 @@ def test_the_optimal_laws_critical_time_is_where_j_a_plus_b_v_is_stationary(
 @pytest.mark.filterwarnings("error")
 @pytest.mark.parametrize(
     ("weight", "inertia", "viscous"),
-    [(0.0, 1.0, 1.0), (2.0, 1.0, 1.0), (20.0, 0.1, 1.0), (2.0, 0.5, 1.0), (2.0, 0.1, 0.0), (2.0, 0.0, 0.0)],
+    [
+        (0.0, 1.0, 1.0),
+        (0.0, 2.0, 1.0),
+        (2.0, 1.0, 1.0),
+        (20.0, 0.1, 1.0),
+        (2.0, 0.5, 1.0),
+        (2.0, 0.1, 0.0),
+        (2.0, 0.0, 0.0),
+    ],
 )
 def test_the_optimal_law_without_a_stationary_point_gives_half_time(
     weight: float, inertia: float, viscous: float

@@ -195,7 +195,7 @@ class OptimalLaw(MotionLaw):
         valid = np.isfinite(z) & (np.abs(z) < 1.0)
         zs = np.where(valid, z, 0.0)
         stretch = np.where(np.abs(zs) > 1e-8, np.arctanh(zs) / np.where(zs == 0.0, 1.0, zs), 1.0)
-        sigma = np.where(valid, -np.where(valid, ratio, 0.0) * stretch, 0.0)
+        sigma = np.where(valid, -ratio * stretch, 0.0)
         sigma = np.where(np.abs(sigma) < 1.0, sigma, 0.0)
         return [duration * (sigma + 1.0) / 2.0]
 
