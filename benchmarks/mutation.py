@@ -51,7 +51,8 @@ except ImportError:
     sys.exit("mutation.py: cosmic-ray is not installed: pip install -e '.[mutation]'")
 
 ROOT = Path(__file__).resolve().parents[1]
-PYTEST = "-x -q -p no:cacheprovider -p no:warnings"
+# as mutation_fork.PYTEST: the warnings plugin stays
+PYTEST = "-x -q -p no:cacheprovider"
 
 
 def mutants(work: Path, module: str, test_command: str) -> list[dict[str, object]]:

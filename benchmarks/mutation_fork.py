@@ -42,7 +42,8 @@ import pytest
 from cosmic_ray.mutating import mutate_code
 from cosmic_ray.plugins import get_operator
 
-PYTEST = ["-x", "-q", "-p", "no:cacheprovider", "-p", "no:warnings"]
+# the warnings plugin stays: a test may turn a warning into an error (filterwarnings("error"))
+PYTEST = ["-x", "-q", "-p", "no:cacheprovider"]
 COLLECT = ["--collect-only", "-q", "-p", "no:cacheprovider"]
 #: a fast-path child may run this many times its tests' baseline duration (plus 10 s) before it
 #: is stopped and its mutant handed to the disk path
