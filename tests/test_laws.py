@@ -179,25 +179,28 @@ _HALF_ARGUMENTS = [1e-6, 1e-3, 0.05, 0.5, 1.0 - 1e-9, 1.0, 1.0 + 1e-9, 1.7, 10.0
 """x = w T / 2 on both sides of the series/tanh switch at 1, from the near-cubic to sharp boundary layers."""
 
 
+_MP = mpmath.MPContext()
+_MP.dps = 40  # a context of its own: mpmath's global precision stays as it is
+
+
 def _optimal_reference(x: float):  # type: ignore[no-untyped-def]
     """The optimal law at 40 digits from its definition alone (L = T = 1, ``sigma = 2 t - 1``):
     ``v = (cosh x - cosh(x sigma)) / D``, ``a = -2 x sinh(x sigma) / D``, ``D = cosh x - sinh(x)/x``,
     and ``q(sigma) = 1/2 int_-1^sigma v``; the quadratures cut at the boundary layers' 1, 4, 16 / x."""
-    mpmath.mp.dps = 40
-    big = mpmath.mpf(x)
-    d = mpmath.cosh(big) - mpmath.sinh(big) / big
+    big = _MP.mpf(x)
+    d = _MP.cosh(big) - _MP.sinh(big) / big
 
     def v(s):  # type: ignore[no-untyped-def]
-        return (mpmath.cosh(big) - mpmath.cosh(big * s)) / d
+        return (_MP.cosh(big) - _MP.cosh(big * s)) / d
 
     def a(s):  # type: ignore[no-untyped-def]
-        return -2 * big * mpmath.sinh(big * s) / d
+        return -2 * big * _MP.sinh(big * s) / d
 
-    layers = [side * (1 - mpmath.mpf(k) / big) for k in (1, 4, 16) for side in (-1, 1) if k < big]
+    layers = [side * (1 - _MP.mpf(k) / big) for k in (1, 4, 16) for side in (-1, 1) if k < big]
 
     def integral(f, end=1.0):  # type: ignore[no-untyped-def]
-        cuts = sorted({mpmath.mpf(-1), mpmath.mpf(end), *(c for c in layers if c < end)})
-        return mpmath.quad(f, cuts) / 2
+        cuts = sorted({_MP.mpf(-1), _MP.mpf(end), *(c for c in layers if c < end)})
+        return _MP.quad(f, cuts) / 2
 
     return v, a, integral
 
@@ -210,13 +213,13 @@ def test_optimal_shape_functions_against_40_digit_quadrature(x: float) -> None:
     the one rounding cannot reach, so every value must be exact to a few ulp."""
     v, a, integral = _optimal_reference(x)
     iv, ia = integral(lambda s: v(s) ** 2), integral(lambda s: a(s) ** 2)
-    phi = (4 * mpmath.mpf(x) ** 2 * iv + ia) / 4
+    phi = (4 * _MP.mpf(x) ** 2 * iv + ia) / 4
 
     def closed_phi(y):  # type: ignore[no-untyped-def]
-        return y**2 / (1 - mpmath.tanh(y) / y)
+        return y**2 / (1 - _MP.tanh(y) / y)
 
-    assert float(closed_phi(mpmath.mpf(x))) == pytest.approx(float(phi), rel=1e-15, abs=0)
-    psi = mpmath.sqrt(3 * phi - x * mpmath.diff(closed_phi, mpmath.mpf(x)))
+    assert float(closed_phi(_MP.mpf(x))) == pytest.approx(float(phi), rel=1e-15, abs=0)
+    psi = _MP.sqrt(3 * phi - x * _MP.diff(closed_phi, _MP.mpf(x)))
     assert [float(c) for c in shape_integrals(x)] == pytest.approx([float(iv), float(ia)], rel=2e-15, abs=0)
     assert float(cost_shape(x)) == pytest.approx(float(phi), rel=2e-15, abs=0)
     assert float(cost_shape_slope(x)) == pytest.approx(float(psi), rel=2e-15, abs=0)

@@ -36,8 +36,8 @@ from .base import Kinematics, MotionLaw, Move, at_rest_outside
 __all__ = ["OptimalLaw", "cost_shape", "cost_shape_slope", "shape_integrals"]
 
 _SERIES_LIMIT = 1.0
-_TERMS = 11  # series in x <= 1: the first omitted term is below 1e-20 of the sum
-_DOUBLED_TERMS = 14  # series in y = 2 x <= 2 (shape_integrals): likewise below 1e-20
+_TERMS = 11  # series in x <= 1: the first omitted term is below 1e-19 of the sum
+_DOUBLED_TERMS = 14  # series in y = 2 x <= 2 (shape_integrals): likewise below 1e-19
 _FACT = [float(math.factorial(k)) for k in range(2 * _DOUBLED_TERMS)]
 
 
