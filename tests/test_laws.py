@@ -314,11 +314,9 @@ def test_the_optimal_laws_quadrature_cuts_make_gauss_legendre_exact(x: float) ->
     boundary layers (width T / (2 x))."""
     move = OptimalLaw(2.0 * x).plan(1.0, 1.0)
     edges = np.unique([0.0, 1.0, *(float(c) for c in move.law.quadrature_cuts(move))])
-    nodes, weights = np.polynomial.legendre.leggauss(NODES)
-    lo, hi = edges[:-1, None], edges[1:, None]
-    t = (lo + hi) / 2.0 + (hi - lo) / 2.0 * nodes
-    kin = move.at_time(t)
-    quadrature = [float(np.sum((hi - lo) / 2.0 * weights * f**2)) for f in (kin.v, kin.a)]
+    nodes, weights = gauss_legendre(edges, order=NODES)
+    kin = move.at_time(nodes)
+    quadrature = [float(np.sum(weights * f**2)) for f in (kin.v, kin.a)]
     assert quadrature == pytest.approx([float(c) for c in shape_integrals(x)], rel=1e-13, abs=0)
 
 
