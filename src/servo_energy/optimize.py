@@ -415,13 +415,6 @@ def _asymmetric(
     return min((found, start), key=lambda move: float(move_energy(coefficients, move)))
 
 
-def _joint_start(
-    coefficients: EnergyCoefficients, law: ThreePhaseLaw, distance: Real
-) -> tuple[FloatArray, FloatArray]:
-    rho = _joint_ramp_fraction(coefficients, law, distance)
-    return optimal_duration(coefficients, law, distance, rho), rho
-
-
 def _margin(
     axis: AxisModel,
     law: MotionLaw,

@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -319,16 +319,6 @@ class Drivetrain:
             "energy_dc_link": e.dc_link,
             "energy_balance_residual": e.electrical - dissipated - stored,
         }
-
-    # -- FMU state ------------------------------------------------------------------------
-    def snapshot(self) -> dict[str, dict[str, float]]:
-        """The whole evolving state, JSON-ready."""
-        return {"state": asdict(self.state), "energy": asdict(self.energy)}
-
-    def restore(self, snapshot: Mapping[str, Mapping[str, float]]) -> None:
-        """Undo to a :meth:`snapshot`."""
-        self.state = State(**snapshot["state"])
-        self.energy = EnergyAccount(**snapshot["energy"])
 
     # -- dynamics ---------------------------------------------------------------------------
     def start(self, q_ref: float, v_ref: float, a_ref: float, dc_link_voltage: float = 0.0) -> None:
