@@ -1,5 +1,6 @@
-"""The regeneration policies on round trips whose pieces are known numbers: parsing, labels, the
-split into moves and dwells, and the DC bus's capacitor scanned to its periodic state.
+"""The regeneration policies and the round trip they price: parsing, labels, the split into
+moves and dwells, the DC bus's capacitor scanned to its periodic state (on round trips whose
+pieces are known numbers), a peak torque set by a dwell, and a timing sweep element by element.
 
 Each expected value is worked out by hand in the test's docstring or comment, from the policy's
 definition in :mod:`servo_energy.regeneration`.
@@ -10,8 +11,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from servo_energy._types import Real
 from servo_energy.errors import InputError
-from servo_energy.regeneration import NET, BusModel, CycleEnergy, Policy
+from servo_energy.laws import Move, get_law
+from servo_energy.piecewise import holding_torque, move_profile
+from servo_energy.plant import AxisModel
+from servo_energy.regeneration import NET, BusModel, CycleEnergy, Policy, cycle_energy
 
 IDEAL_BUS = BusModel(inverter_efficiency=1.0, storable_energy=40.0)
 
@@ -111,3 +116,50 @@ def test_a_sweep_of_buses_is_priced_round_trip_by_round_trip() -> None:
     assert cycle.net.tolist() == [-10.0, -5.0]
     assert cycle.consumed.tolist() == [5.0, 5.0]
     assert cycle.regenerated.tolist() == [15.0, 10.0]
+
+
+@pytest.mark.parametrize(
+    ("unbalance", "angle", "held_at"),
+    [(2.0, -np.pi / 2, "L"), (-2.0, 0.0, "0")],
+)
+def test_the_round_trips_peak_torque_may_be_a_dwells(unbalance: float, angle: float, held_at: str) -> None:
+    """A direct-drive arm whose unbalance ``U cos(q + phi)`` is largest (2 N m) where it rests, at
+    q = L = pi/2 or at q = 0, and zero at the other end; a slow trapezoid: every moving sample
+    of ``|tau|`` is below the holding torque ``|U| / eta`` (eta = 0.9: ``F qd = 0`` counts as
+    driving), which is the round trip's peak."""
+    axis = AxisModel(
+        1.0, 1e-4, 0.01, 0.0, 0.0, 0.0, 0.5, 0.5, 1.0,
+        efficiency=0.9, unbalance_torque=unbalance, unbalance_angle=angle,
+    )  # fmt: skip
+    move = get_law("trapezoidal").plan(np.pi / 2, 10.0, 2.0)
+    cycle = cycle_energy(axis, move, 0.5)
+    moving = max(float(move_profile(axis, move, d).peak_torque) for d in (1, -1))
+    held = 2.0 / 0.9
+    assert moving < held * (1.0 - 1e-4)
+    assert float(cycle.peak_torque) == pytest.approx(held, rel=1e-12, abs=0.0)
+    position = np.pi / 2 if held_at == "L" else 0.0
+    assert float(holding_torque(axis, position)) == pytest.approx(np.sign(unbalance) * held, rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["trapezoidal", "poly345"])
+def test_a_timing_sweep_on_one_axis_is_its_round_trips_one_by_one(name: str) -> None:
+    """Durations x distances (a 2 x 3 sweep) on one lossy lifting axis, whose dwells' holding
+    energy is then one number for the whole sweep: each element equals its own round trip."""
+    axis = AxisModel(1.0, 1e-4, 0.01, 0.001, 0.1, 0.3, 0.5, 0.5, 1.0, efficiency=0.9)
+    law = get_law(name)
+    durations, distances = np.array([[0.8], [1.2]]), np.array([0.5, 1.0, 1.5])
+
+    def plan(distance: Real, duration: Real) -> Move:
+        ramp = np.asarray(duration) / 3.0
+        return (
+            law.plan(distance, duration, ramp, ramp) if law.has_ramp_times else law.plan(distance, duration)
+        )
+
+    together = cycle_energy(axis, plan(distances, durations), 0.3)
+    assert np.shape(together.net) == (2, 3)
+    for (i, j), duration in np.ndenumerate(np.broadcast_to(durations, (2, 3))):
+        alone = cycle_energy(axis, plan(float(distances[j]), float(duration)), 0.3)
+        for field in ("net", "consumed", "regenerated", "rms_torque", "peak_torque"):
+            assert float(getattr(together, field)[i, j]) == pytest.approx(
+                float(getattr(alone, field)), rel=1e-12, abs=0.0
+            )
