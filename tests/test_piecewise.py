@@ -244,6 +244,51 @@ def test_peaks_of_a_lossy_axis_are_exact() -> None:
         assert float(peaks.torque) == pytest.approx(scanned, rel=1e-3)
 
 
+def scanned_maximum(axis: AxisModel, move, direction: int) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+    """``(largest sample, reference maximum)`` of the first-principles ``|tau|``: a 200 001-point
+    scan with the phase edges (either side), refined by bounded scalar maximisation around it."""
+    from scipy.optimize import minimize_scalar
+
+    duration = float(move.duration)
+    edges = np.asarray(move.breakpoints(), dtype=float)
+    inset = 1e-14 * duration
+    t = np.sort(np.concatenate([np.linspace(0.0, duration, 200_001), edges - inset, edges + inset]))
+    t = np.clip(t, inset, duration - inset)  # the law may jump at its ends, as at its phase edges
+    torque = first_principles(axis, move, direction)
+    scanned = np.abs(torque(t)[1])
+    k = int(np.argmax(scanned))
+    refined = minimize_scalar(
+        lambda x: -abs(float(torque(np.array([x]))[1][0])),
+        bounds=(t[max(k - 1, 0)], t[min(k + 1, t.size - 1)]),
+        method="bounded",
+        options={"xatol": 1e-13},
+    )
+    return float(scanned[k]), max(float(scanned[k]), -float(refined.fun))
+
+
+@pytest.mark.parametrize("efficiency", [1.0, 0.85])
+def test_peaks_of_an_unbalanced_axis_are_its_maxima(efficiency: float) -> None:
+    """With an unbalance a maximum of ``|tau|`` can lie inside a piece: the peak is the reference
+    maximum (:func:`scanned_maximum`) to 1e-12, never below a sample, and the same inside a sweep
+    of distances and durations as alone."""
+    axis = replace(load_plant(PLANTS / "index_table.toml").axis(), efficiency=efficiency)
+    for name in ("trapezoidal", "cycloidal", "poly345", "optimal"):
+        law = get_law(name, round_trip(axis))
+        move = law.plan(1.0, 1.2, 0.4) if law.has_ramp_times else law.plan(1.0, 1.2)
+        for direction in (1, -1):
+            sample, reference = scanned_maximum(axis, move, direction)
+            peak = float(move_profile(axis, move, direction).peak_torque)
+            assert peak >= sample * (1.0 - 1e-15)
+            assert peak == pytest.approx(reference, rel=1e-12, abs=0.0)
+        durations, distances = np.array([[0.8], [1.2]]), np.array([0.5, 1.0, 3.0])
+        ramps = durations / 3.0 if law.has_ramp_times else None
+        swept = move_profile(axis, law.plan(distances, durations, ramps, ramps), 1).peak_torque
+        for (i, j), duration in np.ndenumerate(np.broadcast_to(durations, (2, 3))):
+            ramp = duration / 3.0 if law.has_ramp_times else None
+            alone = move_profile(axis, law.plan(float(distances[j]), duration, ramp, ramp), 1).peak_torque
+            assert float(swept[i, j]) == pytest.approx(float(alone), rel=1e-13, abs=0.0)
+
+
 def first_values(axis: AxisModel, move, direction: int, t: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
     inside = np.clip(t, 1e-12, float(move.duration) - 1e-12)
     return first_principles(axis, move, direction)(inside)[1]

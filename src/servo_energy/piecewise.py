@@ -76,6 +76,10 @@ ROOT_ITERATIONS = 16
 """Illinois steps per root: the bracket's estimate converges super-linearly (a root's error
 enters the energy squared, as the integrand vanishes there)."""
 
+PEAK_STEPS = 4
+"""Parabolic steps refining an unbalanced move's largest sampled ``|tau|`` to its maximum (each
+roughly squares the bracket's relative error)."""
+
 _X, _W = np.polynomial.legendre.leggauss(NODES)
 
 
@@ -193,8 +197,60 @@ def move_profile(axis: AxisModel, move: Move, direction: int) -> MoveProfile:
     energies = half * np.sum(_W[spread] * power_nodes, axis=0)
     torque_squared = np.sum(half * np.sum(_W[spread] * torque_nodes**2, axis=0), axis=0)
     at_ends = torque_along(axis, move, direction, np.concatenate([a, b])).torque
-    peak = np.maximum(np.max(np.abs(torque_nodes), axis=(0, 1)), np.max(np.abs(at_ends), axis=0))
+    pieces = len(a)
+    times = np.concatenate([a[None], nodes, b[None]])
+    torques = np.concatenate([at_ends[None, :pieces], torque_nodes, at_ends[None, pieces:]])
+    peak = _peak_torque(axis, move, direction, times, torques)
     return MoveProfile(energies=energies, torque_squared=torque_squared, peak_torque=peak)
+
+
+def _peak_torque(
+    axis: AxisModel, move: Move, direction: int, times: FloatArray, torques: FloatArray
+) -> FloatArray:
+    """Largest ``|tau|`` over the move, N m, from each piece's samples in time order (its start,
+    its quadrature nodes, its end: ``times`` in s and ``torques`` in N m, shaped (samples,
+    pieces, *sweep)).
+
+    With a constant gravity the pieces' ends hold every extremum of ``tau``.  With an unbalance
+    a maximum can lie inside a piece: the largest sample is refined by ``PEAK_STEPS`` steps of
+    parabolic interpolation, ``x = x1 - (1/2) [(x1-x0)^2 (f1-f2) - (x1-x2)^2 (f1-f0)] /
+    [(x1-x0) (f1-f2) - (x1-x2) (f1-f0)]``, in a bracket around it within its piece, where
+    ``|tau|`` is smooth (``tau`` keeps its sign on a piece).  The result is never below a sample."""
+    values = np.abs(torques)
+    peak: FloatArray = np.max(values, axis=(0, 1))
+    if not axis.unbalanced:
+        return peak
+    samples = values.shape[0]
+    # piece-major: sample k of piece j at j * samples + k, so a piece's samples are contiguous
+    flat_values = np.moveaxis(values, 1, 0).reshape(-1, *values.shape[2:])
+    flat_times = np.moveaxis(np.broadcast_to(times, values.shape), 1, 0).reshape(flat_values.shape)
+    piece, k = np.divmod(np.argmax(flat_values, axis=0), samples)
+    centre = piece * samples + np.clip(k, 1, samples - 2)
+
+    def around(array: FloatArray, offset: int) -> FloatArray:
+        taken: FloatArray = np.take_along_axis(array, (centre + offset)[None], axis=0)[0]
+        return taken
+
+    x0, x1, x2 = (around(flat_times, d) for d in (-1, 0, 1))
+    f0, f1, f2 = (around(flat_values, d) for d in (-1, 0, 1))
+    for _ in range(PEAK_STEPS):
+        numerator = (x1 - x0) ** 2 * (f1 - f2) - (x1 - x2) ** 2 * (f1 - f0)
+        denominator = (x1 - x0) * (f1 - f2) - (x1 - x2) * (f1 - f0)
+        safe = denominator != 0.0
+        x = x1 - 0.5 * numerator / np.where(safe, denominator, 1.0)
+        x = np.clip(np.where(safe, x, x1), x0, x2)
+        f = np.abs(torque_along(axis, move, direction, x[None]).torque[0])
+        peak = np.maximum(peak, f)
+        # keep the largest value in the middle of the bracket
+        better, left = f > f1, x < x1
+        x0, f0, x2, f2 = (
+            np.where(better, np.where(left, x0, x1), np.where(left, x, x0)),
+            np.where(better, np.where(left, f0, f1), np.where(left, f, f0)),
+            np.where(better, np.where(left, x1, x2), np.where(left, x2, x)),
+            np.where(better, np.where(left, f1, f2), np.where(left, f2, f)),
+        )
+        x1, f1 = np.where(better, x, x1), np.where(better, f, f1)
+    return peak
 
 
 def piece_bounds(
