@@ -163,3 +163,15 @@ def test_a_timing_sweep_on_one_axis_is_its_round_trips_one_by_one(name: str) -> 
             assert float(getattr(together, field)[i, j]) == pytest.approx(
                 float(getattr(alone, field)), rel=1e-12, abs=0.0
             )
+
+
+def test_a_round_trip_has_no_dwell_unless_asked() -> None:
+    """On a lifting axis, whose rest costs ``R (Kr G / eta / Kt)^2`` per second: the default round
+    trip is the two moves alone, period 2 T; a 0.5 s dwell adds that power for 2 x 0.5 s."""
+    axis = AxisModel(1.0, 1e-4, 0.01, 0.001, 0.1, 0.3, 0.5, 0.5, 1.0, efficiency=0.9)
+    move = get_law("poly345").plan(1.0, 0.8)
+    plain, rested = cycle_energy(axis, move), cycle_energy(axis, move, 0.5)
+    assert float(plain.period) == 1.6 and float(rested.period) == 2.6
+    holding = 1.0 * (0.3 / 0.9 / 0.5) ** 2  # W
+    assert float(rested.net - plain.net) == pytest.approx(2 * 0.5 * holding, rel=1e-12, abs=0.0)
+    assert float(plain.net) == float(cycle_energy(axis, move, 0.0).net)
