@@ -107,15 +107,17 @@ def test_a_bus_that_regenerates_first_is_scanned_until_it_fills() -> None:
 
 
 def test_a_sweep_of_buses_is_priced_round_trip_by_round_trip() -> None:
-    """The two round trips above side by side (a sweep along the second axis): each keeps its own
-    grid and chopper energy, (0, 10) J and (0, 5) J."""
-    cycle = cycle_of([[5.0, -10.0], [-15.0, 5.0]])
+    """Two round trips side by side (a sweep along the second axis), each keeping its own grid and
+    chopper energy: the first above (5 J drawn, 15 J regenerated: 0 J from the grid, 10 J burnt);
+    8 J drawn, 2 J regenerated (the 2 J stored give back 2 of the next 8: 6 J from the grid, none
+    burnt)."""
+    cycle = cycle_of([[5.0, 8.0], [-15.0, -2.0]])
     grid, chopper = cycle.bus(IDEAL_BUS)
-    assert grid.tolist() == pytest.approx([0.0, 0.0], abs=1e-12)
-    assert chopper.tolist() == pytest.approx([10.0, 5.0], abs=1e-12)
-    assert cycle.net.tolist() == [-10.0, -5.0]
-    assert cycle.consumed.tolist() == [5.0, 5.0]
-    assert cycle.regenerated.tolist() == [15.0, 10.0]
+    assert grid.tolist() == pytest.approx([0.0, 6.0], abs=1e-12)
+    assert chopper.tolist() == pytest.approx([10.0, 0.0], abs=1e-12)
+    assert cycle.net.tolist() == [-10.0, 6.0]
+    assert cycle.consumed.tolist() == [5.0, 8.0]
+    assert cycle.regenerated.tolist() == [15.0, 2.0]
 
 
 @pytest.mark.parametrize(
