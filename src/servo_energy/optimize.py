@@ -504,7 +504,9 @@ def _feasible_ramp_move(
     best: Move,
     max_duration: Real | None = None,
 ) -> Move:
-    """One plant: the feasible move of least energy for mode "t1" or "both" (within ``max_duration``)."""
+    """One plant: the feasible move of least energy for mode "t1" or "both" (within ``max_duration``;
+    where no move within it is feasible, the quickest feasible one, which the caller reports
+    infeasible)."""
     rho_best = _rho(best)
     if _margin(axis, law, distance, best.duration, rho_best, rho_best) <= 0.0:
         return best
@@ -528,12 +530,16 @@ def _feasible_ramp_move(
 
     from scipy import optimize as scipy_optimize  # only here: FMU hosts need numpy alone
 
+    objective: Callable[[float], float] = energy
     energies = np.array([energy(r) for r in grid])
+    if not np.any(np.isfinite(energies)):  # nothing feasible within max_T: the quickest feasible move
+        objective, energies = timing, np.array([timing(r) for r in grid])
     k = int(np.argmin(energies))
     bounds = (grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)])
-    refined = scipy_optimize.minimize_scalar(
-        energy, bounds=bounds, method="bounded", options={"xatol": 1e-10}
-    )
+    with np.errstate(invalid="ignore"):  # the energy is inf past max_T: Brent's steps may meet it
+        refined = scipy_optimize.minimize_scalar(
+            objective, bounds=bounds, method="bounded", options={"xatol": 1e-10}
+        )
     rho = float(refined.x) if refined.fun <= energies[k] else float(grid[k])
     move = _plan(law, distance, timing(rho), rho)
     return move if _margin(axis, law, distance, move.duration, rho, rho) <= 0.0 else best
