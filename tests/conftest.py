@@ -25,6 +25,14 @@ ROOT = Path(__file__).resolve().parents[1]
 PLANTS = ROOT / "plants"
 
 
+def fresh(text: str) -> str:
+    """``text`` as a string object of its own, as a word read from a file or the command line is
+    (not the interned literal of the same value): code must compare it by value."""
+    built = "".join(list(text))
+    assert built == text and built is not text
+    return built
+
+
 def log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:
     """Floats spread evenly in log scale over [lo, hi]."""
     return st.floats(np.log10(lo), np.log10(hi)).map(lambda e: float(10.0**e))

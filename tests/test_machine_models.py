@@ -204,8 +204,8 @@ def quickest_within_torque(axis: AxisModel, ramps: np.ndarray) -> tuple[float, f
 def test_max_T_that_a_torque_limit_cannot_meet_is_reported() -> None:
     """A torque limit at 0.9 of the free optimum's peak on the Cartesian axis.  With t1 = T/3 it
     needs a longer T than 1.5 s: that bound cannot be met, so the move is the quickest that keeps
-    the torque, reported infeasible, with the bound active; under a bound of 100 s that same move
-    is feasible and the bound inactive.  With t1 free as well ("both") 1.2 s cannot be met: the
+    the torque, reported infeasible, with the bound active; under a bound of 2 s or 100 s that
+    same move is feasible and the bound inactive.  With t1 free as well ("both") 1.2 s cannot be met: the
     move is the quickest torque-feasible one over every ramp (brute force), reported infeasible;
     1.5 s can be: T at the bound, feasible."""
     axis = load_plant(PLANTS / "cartesian_axis.toml").axis()
@@ -214,7 +214,7 @@ def test_max_T_that_a_torque_limit_cannot_meet_is_reported() -> None:
     limited = replace(axis, max_torque=0.9 * float(motor_peaks(axis, free.move).torque))
     at_third = quickest_within_torque(limited, np.array([1 / 3]))[0]
     assert at_third > 1.5
-    for bound, met in ((1.5, False), (100.0, True)):
+    for bound, met in ((1.5, False), (2.0, True), (100.0, True)):
         found = optimize(limited, law, 0.25, "T", t1_ratio=1 / 3, max_duration=bound)
         assert float(found.move.duration) == pytest.approx(at_third, rel=1e-9)
         assert (bool(found.feasible), bool(found.duration_bound_active)) == (met, not met)

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from conftest import axes, log_uniform
+from conftest import axes, fresh, log_uniform
 from servo_energy.coefficients import round_trip
 from servo_energy.energy import motor_peaks, move_energy
 from servo_energy.errors import InputError, ProfileError
@@ -208,3 +208,118 @@ def test_refusals_name_the_field() -> None:
         optimize(AXIS, get_law("trapezoidal"), 0.25, "T", t1_ratio=0.7)
     with pytest.raises(InputError, match="T"):
         optimize(AXIS, get_law("trapezoidal"), 0.25, "t1")
+
+
+def test_max_T_is_a_finite_positive_time_and_bounds_a_given_T() -> None:
+    law = get_law("trapezoidal")
+    for bound in (0.0, -0.5, np.inf, np.nan):
+        with pytest.raises(InputError, match=r"^max_T = .*: must be a finite number > 0 s$"):
+            optimize(AXIS, law, 0.25, "T", t1_ratio=1 / 3, max_duration=bound)
+    with pytest.raises(InputError, match=r"^T = 2\.0: exceeds max_T = 1 s$"):
+        optimize(AXIS, law, 0.25, "t1", duration=2.0, max_duration=1.0)
+    at_bound = optimize(AXIS, law, 0.25, "t1", duration=1.0, max_duration=1.0)
+    assert float(at_bound.move.duration) == 1.0 and bool(at_bound.duration_bound_active)
+
+
+def test_a_max_T_above_the_optimum_changes_nothing() -> None:
+    """T* = 1.376 s (t1 = T/3) on AXIS: bounds of 2 s and 100 s leave the optimum as it is, in
+    every mode that varies T, and are reported inactive."""
+    law = get_law("trapezoidal")
+    for mode, ratio in (("T", 1 / 3), ("both", None), ("asymmetric", None)):
+        free = optimize(AXIS, law, 0.25, mode, t1_ratio=ratio)  # type: ignore[arg-type]
+        assert 1.0 < float(free.move.duration) < 1.9
+        for bound in (2.0, 100.0):
+            bounded = optimize(AXIS, law, 0.25, mode, t1_ratio=ratio, max_duration=bound)  # type: ignore[arg-type]
+            assert float(bounded.move.duration) == pytest.approx(float(free.move.duration), rel=1e-9)
+            assert float(np.asarray(bounded.move.t1)) == pytest.approx(
+                float(np.asarray(free.move.t1)), rel=1e-6
+            )
+            assert not bool(bounded.duration_bound_active) and bool(bounded.feasible)
+
+
+def test_a_sweep_is_refused_by_its_first_offending_value() -> None:
+    law = get_law("trapezoidal")
+    with pytest.raises(InputError, match=r"^t1_ratio = 0\.7: "):
+        optimize(AXIS, law, 0.25, "T", t1_ratio=np.array([0.3, 0.7, 0.9]))
+    # a gravity of 1e-155 N leaves a subnormal c4 (T* overflows); zero friction and gravity, c4 = 0
+    sweep = AxisModel(0.01, 0.1, 0.1, 1.0, 0.0, np.array([1.0, 1e-155, 0.0]), 1.0, 1.0, 1.0)
+    c4 = float(np.asarray(round_trip(sweep).c4)[1])
+    assert 0.0 < c4 < 1e-300
+    with pytest.raises(InputError, match=f"^c4 = {c4!r}: "):
+        optimize(sweep, law, 0.25, "T", t1_ratio=1 / 3)
+
+
+@pytest.mark.parametrize(
+    ("mode", "timing"),
+    [("T", {"t1_ratio": 0.25}), ("t1", {"duration": 1.2}), ("both", {}), ("asymmetric", {})],
+)
+def test_a_mode_read_at_run_time_is_its_literal(mode: str, timing: dict[str, float]) -> None:
+    law = get_law("trapezoidal")
+    literal = optimize(AXIS, law, 0.25, mode, **timing)  # type: ignore[arg-type]
+    read = optimize(AXIS, law, 0.25, fresh(mode), **timing)  # type: ignore[arg-type]
+    assert (float(read.move.duration), float(read.move.t1), float(read.move.t3)) == (
+        float(literal.move.duration), float(literal.move.t1), float(literal.move.t3),
+    )  # fmt: skip
+    assert float(read.energy_round_trip) == float(literal.energy_round_trip)
+
+
+def test_asymmetric_timing_on_a_lossy_axis_is_refused_however_it_is_spelt() -> None:
+    lossy = AxisModel(0.0066, 0.0117, 95.0, 0.161, 305.5, 0.0, 1.15, 0.726, 3.65, efficiency=0.9)
+    with pytest.raises(InputError, match="^vary = 'asymmetric': asymmetric timing needs the net policy"):
+        optimize(lossy, get_law("trapezoidal"), 0.25, fresh("asymmetric"))  # type: ignore[arg-type]
+
+
+def test_a_torque_limit_moves_a_searched_optimum_to_the_quickest_move_that_keeps_it() -> None:
+    """eta = 0.9 puts the optimiser on the piecewise search.  A torque limit at 0.9 of the free
+    optimum's peak: the energy rises on either side of T*, so the best feasible T is the shortest
+    that keeps the torque (bisection on the peak); the unconstrained optimum stays the free one."""
+    lossy = AxisModel(0.0066, 0.0117, 95.0, 0.161, 305.5, 0.0, 1.15, 0.726, 3.65, efficiency=0.9)
+    law = get_law("trapezoidal")
+    free = optimize(lossy, law, 0.25, "T", t1_ratio=1 / 3)
+    limit = 0.9 * float(motor_peaks(lossy, free.move).torque)
+    limited = AxisModel(**{**vars(lossy), "max_torque": limit})
+    found = optimize(limited, law, 0.25, "T", t1_ratio=1 / 3)
+    slow, fast = 3.0 * float(free.move.duration), float(free.move.duration)
+    for _ in range(60):
+        middle = 0.5 * (slow + fast)
+        keeps = float(motor_peaks(limited, law.plan(0.25, middle, middle / 3)).torque) <= limit
+        slow, fast = (middle, fast) if keeps else (slow, middle)
+    assert float(found.move.duration) == pytest.approx(slow, rel=1e-6)
+    assert bool(found.feasible) and bool(found.constraint_active)
+    assert float(found.unconstrained.duration) == float(free.move.duration)
+
+
+def test_asymmetric_timing_of_a_distance_sweep_is_each_distance_alone() -> None:
+    """Lifting under a torque limit (the asymmetric optimum is asymmetric there): one plant, three
+    distances; each element equals its own optimisation, and the unconstrained move is the
+    symmetric optimum without the limit."""
+    axis = _limited(max_torque=4.5, gravity=95.0 * 9.81 * np.sin(0.3))
+    law = get_law("trapezoidal")
+    distances = np.array([0.2, 0.25, 0.3])
+    swept = optimize(axis, law, distances, "asymmetric")
+    for k, distance in enumerate(distances):
+        alone = optimize(axis, law, float(distance), "asymmetric")
+        for name in ("duration", "t1", "t3"):
+            assert float(np.asarray(getattr(swept.move, name))[k]) == pytest.approx(
+                float(getattr(alone.move, name)), rel=1e-9
+            )
+        unlimited = optimize(_limited(gravity=95.0 * 9.81 * np.sin(0.3)), law, float(distance), "both")
+        assert float(alone.unconstrained.duration) == pytest.approx(float(unlimited.move.duration), rel=1e-6)
+
+
+@pytest.mark.parametrize("distance", [1e-5, 1e-2, 50.0, 5e3])
+def test_the_optimal_laws_T_at_every_scale_against_bounded_minimisation(distance: float) -> None:
+    """``wT*/2`` from 3e-4 to 20 on AXIS (the distance alone moves it): the optimal law's T* is the
+    minimum of its closed-form energy, found by bounded scalar minimisation around it."""
+    from scipy.optimize import minimize_scalar
+
+    coefficients = round_trip(AXIS)
+    law = get_law("optimal", coefficients)
+    found = float(optimize(AXIS, law, distance, "T").move.duration)
+    minimum = minimize_scalar(
+        lambda t: float(move_energy(coefficients, law.plan(distance, t))),
+        bounds=(found / 3.0, 3.0 * found),
+        method="bounded",
+        options={"xatol": 1e-12 * found},
+    )
+    assert found == pytest.approx(float(minimum.x), rel=1e-6)

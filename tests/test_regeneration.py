@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from conftest import fresh
 from servo_energy._types import Real
 from servo_energy.errors import InputError
 from servo_energy.laws import Move, get_law
@@ -30,14 +31,6 @@ def cycle_of(pieces: list[float] | list[list[float]], forward_pieces: int = 1) -
         torque_squared=0.0,
         peak_torque=0.0,
     )
-
-
-def fresh(text: str) -> str:
-    """``text`` as a string object of its own, as a name read from a file or the command line
-    is (not the interned literal of the same value)."""
-    built = "".join(list(text))
-    assert built == text and built is not text
-    return built
 
 
 @pytest.mark.parametrize(("text", "recovered"), [("efficiency:0", 0.0), ("efficiency:1", 1.0)])
