@@ -221,15 +221,15 @@ def test_max_T_is_a_finite_positive_time_and_bounds_a_given_T() -> None:
     assert float(at_bound.move.duration) == 1.0 and bool(at_bound.duration_bound_active)
 
 
-def test_a_max_T_above_the_optimum_changes_nothing() -> None:
-    """T* = 1.376 s (t1 = T/3) on AXIS: bounds of 2 s and 100 s leave the optimum as it is, in
-    every mode that varies T, and are reported inactive."""
+@pytest.mark.parametrize("distance", [0.25, 0.01])
+def test_a_max_T_above_the_optimum_changes_nothing(distance: float) -> None:
+    """T* = 1.376 s over 0.25 m and 0.27 s over 0.01 m (t1 = T/3) on AXIS: bounds of 1.5 T* and
+    100 s leave the optimum as it is, in every mode that varies T, and are reported inactive."""
     law = get_law("trapezoidal")
     for mode, ratio in (("T", 1 / 3), ("both", None), ("asymmetric", None)):
-        free = optimize(AXIS, law, 0.25, mode, t1_ratio=ratio)  # type: ignore[arg-type]
-        assert 1.0 < float(free.move.duration) < 1.9
-        for bound in (2.0, 100.0):
-            bounded = optimize(AXIS, law, 0.25, mode, t1_ratio=ratio, max_duration=bound)  # type: ignore[arg-type]
+        free = optimize(AXIS, law, distance, mode, t1_ratio=ratio)  # type: ignore[arg-type]
+        for bound in (1.5 * float(free.move.duration), 100.0):
+            bounded = optimize(AXIS, law, distance, mode, t1_ratio=ratio, max_duration=bound)  # type: ignore[arg-type]
             assert float(bounded.move.duration) == pytest.approx(float(free.move.duration), rel=1e-9)
             assert float(np.asarray(bounded.move.t1)) == pytest.approx(
                 float(np.asarray(free.move.t1)), rel=1e-6
@@ -323,3 +323,15 @@ def test_the_optimal_laws_T_at_every_scale_against_bounded_minimisation(distance
         options={"xatol": 1e-12 * found},
     )
     assert found == pytest.approx(float(minimum.x), rel=1e-6)
+
+
+def test_asymmetric_timing_under_a_max_T_below_the_optimum() -> None:
+    """T* = 1.376 s on AXIS; under max_T = 1 s the asymmetric optimum sits at the bound, and there,
+    without limits, it is the symmetric one ("both" under the same bound)."""
+    law = get_law("trapezoidal")
+    asymmetric = optimize(AXIS, law, 0.25, "asymmetric", max_duration=1.0)
+    symmetric = optimize(AXIS, law, 0.25, "both", max_duration=1.0)
+    assert float(asymmetric.move.duration) == pytest.approx(1.0, rel=1e-9)
+    assert bool(asymmetric.duration_bound_active) and bool(asymmetric.feasible)
+    assert float(asymmetric.move.t1) == pytest.approx(float(asymmetric.move.t3), rel=1e-4)
+    assert float(asymmetric.energy_round_trip) == pytest.approx(float(symmetric.energy_round_trip), rel=1e-9)
