@@ -335,3 +335,35 @@ def test_asymmetric_timing_under_a_max_T_below_the_optimum() -> None:
     assert bool(asymmetric.duration_bound_active) and bool(asymmetric.feasible)
     assert float(asymmetric.move.t1) == pytest.approx(float(asymmetric.move.t3), rel=1e-4)
     assert float(asymmetric.energy_round_trip) == pytest.approx(float(symmetric.energy_round_trip), rel=1e-9)
+
+
+def test_asymmetric_timing_under_a_torque_limit_against_a_grid_of_ramps() -> None:
+    """Lifting under a torque limit: for every (t1/T, t3/T) on a 0.02 grid the best T is T* of
+    that shape (the closed form's quartic) or, where T* breaks the limit, the shortest T that
+    keeps it (bisection on the peak); the optimiser is at least as good as the best of the grid,
+    and within 1e-4 of it (the grid's own spacing costs about 2e-5)."""
+    axis = _limited(max_torque=4.5, gravity=95.0 * 9.81 * np.sin(0.3))
+    law, distance, coefficients = get_law("trapezoidal"), 0.25, round_trip(axis)
+    fractions = np.linspace(0.02, 0.98, 49)
+    r1, r3 = (r.ravel() for r in np.meshgrid(fractions, fractions, indexing="ij"))
+    r1, r3 = r1[r1 + r3 <= 1.0], r3[r1 + r3 <= 1.0]
+    iv, ia = law.shape_integrals(r1, r3)
+    viscous = coefficients.c2 * distance**2 * iv
+    quartic = 12.0 * coefficients.c4 * coefficients.c1 * distance**2 * ia
+    best = np.sqrt((viscous + np.sqrt(viscous**2 + quartic)) / (2.0 * coefficients.c4))
+
+    def excess(duration: np.ndarray) -> np.ndarray:
+        move = law.plan(distance, duration, r1 * duration, r3 * duration)
+        return np.asarray(motor_peaks(axis, move).torque) - 4.5
+
+    slow, fast = 8.0 * best, best.copy()
+    for _ in range(60):
+        middle = np.sqrt(slow * fast)
+        keeps = excess(middle) <= 0.0
+        slow, fast = np.where(keeps, middle, slow), np.where(keeps, fast, middle)
+    duration = np.where(excess(best) <= 0.0, best, slow)
+    grid = np.min(move_energy(coefficients, law.plan(distance, duration, r1 * duration, r3 * duration)))
+    found = optimize(axis, law, distance, "asymmetric")
+    assert bool(found.feasible)
+    assert float(found.energy_round_trip) <= float(grid) * (1.0 + 1e-12)
+    assert float(found.energy_round_trip) >= float(grid) * (1.0 - 1e-4)
