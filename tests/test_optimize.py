@@ -185,9 +185,13 @@ def test_asymmetric_pays_off_under_a_torque_limit_with_gravity() -> None:
 
 
 def test_unreachable_limit_is_reported_infeasible() -> None:
+    """No T keeps a torque below the friction's: the move returned is the unconstrained optimum,
+    reported infeasible, not one the limit moved."""
     axis = _limited(max_torque=1.0)  # below Kr * f_s = 2.03 N m: no move can be done
     best = optimize(axis, get_law("trapezoidal"), 0.25, "T", t1_ratio=1 / 3)
-    assert not bool(best.feasible)
+    assert not bool(best.feasible) and not bool(best.constraint_active)
+    free = optimize(_limited(), get_law("trapezoidal"), 0.25, "T", t1_ratio=1 / 3)
+    assert float(best.move.duration) == float(best.unconstrained.duration) == float(free.move.duration)
 
 
 @pytest.mark.parametrize("mode", ["T", "both"])
@@ -251,12 +255,15 @@ def test_a_sweep_is_refused_by_its_first_offending_value() -> None:
 
 @pytest.mark.parametrize(
     ("mode", "timing"),
-    [("T", {"t1_ratio": 0.25}), ("t1", {"duration": 1.2}), ("both", {}), ("asymmetric", {})],
+    [("T", {"t1_ratio": 0.25}), ("t1", {"duration": 2.0}), ("both", {}), ("asymmetric", {})],
 )
 def test_a_mode_read_at_run_time_is_its_literal(mode: str, timing: dict[str, float]) -> None:
-    law = get_law("trapezoidal")
-    literal = optimize(AXIS, law, 0.25, mode, **timing)  # type: ignore[arg-type]
-    read = optimize(AXIS, law, 0.25, fresh(mode), **timing)  # type: ignore[arg-type]
+    """A mode word from the command line is a string of its own: the same optimum as the literal,
+    on a lifting axis whose torque limit moves it (the constrained branches compare the mode too)."""
+    axis, law = _limited(max_torque=4.5, gravity=95.0 * 9.81 * np.sin(0.3)), get_law("trapezoidal")
+    literal = optimize(axis, law, 0.25, mode, **timing)  # type: ignore[arg-type]
+    assert bool(literal.constraint_active)
+    read = optimize(axis, law, 0.25, fresh(mode), **timing)  # type: ignore[arg-type]
     assert (float(read.move.duration), float(read.move.t1), float(read.move.t3)) == (
         float(literal.move.duration), float(literal.move.t1), float(literal.move.t3),
     )  # fmt: skip
