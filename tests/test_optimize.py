@@ -14,6 +14,7 @@ from servo_energy.errors import InputError, ProfileError
 from servo_energy.laws import PROFILES, get_law
 from servo_energy.optimize import optimize
 from servo_energy.plant import AxisModel
+from servo_energy.regeneration import Policy
 
 AXIS = AxisModel(0.0066, 0.0117, 95.0, 0.161, 305.5, 0.0, 1.15, 0.726, 3.65)
 
@@ -374,3 +375,12 @@ def test_asymmetric_timing_under_a_torque_limit_against_a_grid_of_ramps() -> Non
     assert bool(found.feasible)
     assert float(found.energy_round_trip) <= float(grid) * (1.0 + 1e-12)
     assert float(found.energy_round_trip) >= float(grid) * (1.0 - 1e-4)
+
+
+def test_the_net_policy_read_at_run_time_takes_the_closed_form() -> None:
+    """``--regeneration net`` is a string of its own: the optimum is the closed form's, to the bit."""
+    law = get_law("trapezoidal")
+    literal = optimize(AXIS, law, 0.25, "T", t1_ratio=1 / 3)
+    read = optimize(AXIS, law, 0.25, "T", t1_ratio=1 / 3, policy=Policy.parse(fresh("net")))
+    assert float(read.move.duration) == float(literal.move.duration)
+    assert float(read.energy_round_trip) == float(literal.energy_round_trip)
