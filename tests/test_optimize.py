@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from conftest import axes, fresh, log_uniform
 from servo_energy.coefficients import round_trip
-from servo_energy.energy import motor_peaks, move_energy
+from servo_energy.energy import motor_peaks, move_energy, report
 from servo_energy.errors import InputError, ProfileError
 from servo_energy.laws import PROFILES, get_law
 from servo_energy.optimize import optimize
@@ -384,3 +384,38 @@ def test_the_net_policy_read_at_run_time_takes_the_closed_form() -> None:
     read = optimize(AXIS, law, 0.25, "T", t1_ratio=1 / 3, policy=Policy.parse(fresh("net")))
     assert float(read.move.duration) == float(literal.move.duration)
     assert float(read.energy_round_trip) == float(literal.energy_round_trip)
+
+
+@pytest.mark.parametrize("efficiency", [1.0, 0.9])
+@pytest.mark.parametrize("policy", ["net", "consumed", "bus"])
+def test_the_optimum_reports_the_energy_of_its_policy(efficiency: float, policy: str) -> None:
+    """Lifting with a 0.3 s dwell at each end: the energy optimize() reports for its move is what
+    report() prices that move at under the same policy, holding included, and the consumed and
+    bus prices of a lifting round trip exceed its net energy (the descent regenerates)."""
+    axis = AxisModel(
+        0.0066, 0.0117, 95.0, 0.161, 305.5, 95.0 * 9.81 * np.sin(0.3), 1.15, 0.726, 3.65,
+        efficiency=efficiency,
+    )  # fmt: skip
+    law, chosen = get_law("trapezoidal"), Policy.parse(policy)
+    found = optimize(axis, law, 0.25, "T", t1_ratio=1 / 3, dwell=0.3, policy=chosen)
+    priced = report(axis, found.move, dwell=0.3, policy=chosen)
+    assert float(found.energy_round_trip) == pytest.approx(
+        float(priced.energy_round_trip), rel=1e-12, abs=0.0
+    )
+    assert float(found.energy_one_way) == pytest.approx(float(priced.energy_one_way), rel=1e-12, abs=0.0)
+    net = report(axis, found.move, dwell=0.3)
+    assert float(priced.energy_dwell) > 0.0
+    if policy != "net":
+        assert float(found.energy_round_trip) > float(net.energy_round_trip) * (1.0 + 1e-3)
+
+
+def test_a_speed_limit_at_fixed_T_shortens_the_ramps_and_says_so() -> None:
+    """At fixed T a lower peak speed needs shorter ramps (v = L / (T - t1)): a speed limit below
+    the free optimum's moves rho down to the boundary, and the constraint is reported active."""
+    law = get_law("trapezoidal")
+    free = optimize(AXIS, law, 0.25, "t1", duration=1.0)
+    speed = float(motor_peaks(AXIS, free.move).speed)
+    limited = optimize(_limited(max_speed=0.95 * speed), law, 0.25, "t1", duration=1.0)
+    assert float(limited.move.t1) < float(free.move.t1)
+    assert float(motor_peaks(AXIS, limited.move).speed) == pytest.approx(0.95 * speed, rel=1e-9)
+    assert bool(limited.feasible) and bool(limited.constraint_active)
