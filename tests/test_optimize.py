@@ -377,13 +377,48 @@ def test_asymmetric_timing_under_a_torque_limit_against_a_grid_of_ramps() -> Non
     assert float(found.energy_round_trip) >= float(grid) * (1.0 - 1e-4)
 
 
-def test_the_net_policy_read_at_run_time_takes_the_closed_form() -> None:
-    """``--regeneration net`` is a string of its own: the optimum is the closed form's, to the bit."""
+@pytest.mark.parametrize(("mode", "timing"), [("T", {"t1_ratio": 1 / 3}), ("both", {})])
+def test_words_read_at_run_time_take_the_closed_form(mode: str, timing: dict[str, float]) -> None:
+    """``--vary both --regeneration net`` are strings of their own: without limits the optimum is
+    the closed form's, to the bit."""
     law = get_law("trapezoidal")
-    literal = optimize(AXIS, law, 0.25, "T", t1_ratio=1 / 3)
-    read = optimize(AXIS, law, 0.25, "T", t1_ratio=1 / 3, policy=Policy.parse(fresh("net")))
-    assert float(read.move.duration) == float(literal.move.duration)
+    literal = optimize(AXIS, law, 0.25, mode, **timing)  # type: ignore[arg-type]
+    read = optimize(AXIS, law, 0.25, fresh(mode), policy=Policy.parse(fresh("net")), **timing)  # type: ignore[arg-type]
+    assert (float(read.move.duration), float(read.move.t1)) == (
+        float(literal.move.duration),
+        float(literal.move.t1),
+    )
     assert float(read.energy_round_trip) == float(literal.energy_round_trip)
+
+
+def test_max_T_checks_a_given_T_only_where_T_is_fixed() -> None:
+    """A T below the bound is accepted, however the mode is spelt; a T above it is refused in mode
+    t1 only ("both" varies T and ignores a given one)."""
+    law = get_law("trapezoidal")
+    below = optimize(AXIS, law, 0.25, fresh("t1"), duration=0.8, max_duration=1.0)  # type: ignore[arg-type]
+    assert float(below.move.duration) == 0.8 and not bool(below.duration_bound_active)
+    with pytest.raises(InputError, match=r"^T = 2\.0: exceeds max_T = 1 s$"):
+        optimize(AXIS, law, 0.25, fresh("t1"), duration=2.0, max_duration=1.0)  # type: ignore[arg-type]
+    varied = optimize(AXIS, law, 0.25, "both", duration=2.0, max_duration=1.5)
+    assert float(varied.move.duration) == pytest.approx(1.376, rel=1e-3)
+
+
+def test_the_searched_optimum_in_every_mode_and_unconstrained_on_request() -> None:
+    """eta = 0.9 (the piecewise search): "both" and "t1" are searched too (both at least as good as
+    T at t1 = T/3); with constrained=False a torque limit the free optimum breaks is ignored, and
+    the move is reported infeasible."""
+    lossy = AxisModel(0.0066, 0.0117, 95.0, 0.161, 305.5, 0.0, 1.15, 0.726, 3.65, efficiency=0.9)
+    law = get_law("trapezoidal")
+    at_third = optimize(lossy, law, 0.25, "T", t1_ratio=1 / 3)
+    both = optimize(lossy, law, 0.25, "both")
+    assert float(both.energy_round_trip) <= float(at_third.energy_round_trip) * (1.0 + 1e-9)
+    fixed = optimize(lossy, law, 0.25, "t1", duration=float(at_third.move.duration))
+    assert float(fixed.energy_round_trip) <= float(at_third.energy_round_trip) * (1.0 + 1e-9)
+    limit = 0.9 * float(motor_peaks(lossy, at_third.move).torque)
+    limited = AxisModel(**{**vars(lossy), "max_torque": limit})
+    ignored = optimize(limited, law, 0.25, "T", t1_ratio=1 / 3, constrained=False)
+    assert float(ignored.move.duration) == float(at_third.move.duration)
+    assert not bool(ignored.feasible) and not bool(ignored.constraint_active)
 
 
 @pytest.mark.parametrize("efficiency", [1.0, 0.9])
