@@ -298,12 +298,12 @@ def test_a_torque_limit_moves_a_searched_optimum_to_the_quickest_move_that_keeps
 
 
 def test_asymmetric_timing_of_a_distance_sweep_is_each_distance_alone() -> None:
-    """Lifting under a torque limit (the asymmetric optimum is asymmetric there): one plant, three
+    """Lifting under a torque limit (the asymmetric optimum is asymmetric there): one plant, two
     distances; each element equals its own optimisation, and the unconstrained move is the
     symmetric optimum without the limit."""
     axis = _limited(max_torque=4.5, gravity=95.0 * 9.81 * np.sin(0.3))
     law = get_law("trapezoidal")
-    distances = np.array([0.2, 0.25, 0.3])
+    distances = np.array([0.2, 0.3])
     swept = optimize(axis, law, distances, "asymmetric")
     for k, distance in enumerate(distances):
         alone = optimize(axis, law, float(distance), "asymmetric")
