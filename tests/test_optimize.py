@@ -315,15 +315,25 @@ def test_asymmetric_timing_of_a_distance_sweep_is_each_distance_alone() -> None:
         assert float(alone.unconstrained.duration) == pytest.approx(float(unlimited.move.duration), rel=1e-6)
 
 
-@pytest.mark.parametrize("distance", [1e-5, 1e-2, 50.0, 5e3])
-def test_the_optimal_laws_T_at_every_scale_against_bounded_minimisation(distance: float) -> None:
-    """``wT*/2`` from 3e-4 to 20 on AXIS (the distance alone moves it): the optimal law's T* is the
-    minimum of its closed-form energy, found by bounded scalar minimisation around it."""
+VISCOUS = AxisModel(0.0066, 0.0117, 95.0, 2000.0, 1.0, 0.0, 1.15, 0.726, 3.65)
+"""Viscous friction dominant: T* near ``L sqrt(c2 Iv / c4)``, far above the cubic estimate."""
+
+
+@pytest.mark.parametrize(
+    ("axis", "distance"),
+    [(AXIS, 1e-5), (AXIS, 1e-2), (AXIS, 50.0), (AXIS, 5e3), (VISCOUS, 0.25), (VISCOUS, 1e-3)],
+)
+def test_the_optimal_laws_T_at_every_scale_against_bounded_minimisation(
+    axis: AxisModel, distance: float
+) -> None:
+    """``wT*/2`` from 3e-4 to 20 on AXIS (the distance alone moves it), and an axis whose viscous
+    friction dominates: the optimal law's T* is the minimum of its closed-form energy, found by
+    bounded scalar minimisation around it."""
     from scipy.optimize import minimize_scalar
 
-    coefficients = round_trip(AXIS)
+    coefficients = round_trip(axis)
     law = get_law("optimal", coefficients)
-    found = float(optimize(AXIS, law, distance, "T").move.duration)
+    found = float(optimize(axis, law, distance, "T").move.duration)
     minimum = minimize_scalar(
         lambda t: float(move_energy(coefficients, law.plan(distance, t))),
         bounds=(found / 3.0, 3.0 * found),
