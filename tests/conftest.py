@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 from pathlib import Path
@@ -31,6 +32,24 @@ def fresh(text: str) -> str:
     built = "".join(list(text))
     assert built == text and built is not text
     return built
+
+
+def quickest_within_torque(axis: AxisModel, distance: float, ramps: np.ndarray) -> tuple[float, float]:
+    """``(T, rho)``: the shortest trapezoid over ``distance`` whose peak torque keeps within the
+    axis's ``max_torque``, by bisection in T between 0.1 s and 10 s (peaks fall as T grows), at the
+    best of the ramp fractions ``rho = t1/T`` given."""
+    from servo_energy.energy import motor_peaks
+    from servo_energy.laws import get_law
+
+    law, limit, best = get_law("trapezoidal"), float(axis.max_torque), (math.inf, 0.0)
+    for rho in ramps:
+        slow, fast = 10.0, 0.1
+        for _ in range(60):
+            middle = math.sqrt(slow * fast)
+            keeps = float(motor_peaks(axis, law.plan(distance, middle, rho * middle)).torque) <= limit
+            slow, fast = (middle, fast) if keeps else (slow, middle)
+        best = min(best, (slow, float(rho)))
+    return best
 
 
 def log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:

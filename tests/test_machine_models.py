@@ -14,13 +14,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import PLANTS, ROOT
+from conftest import PLANTS, ROOT, quickest_within_torque
 from servo_energy.drive.parameters import record_values
 from servo_energy.energy import motor_peaks, report
 from servo_energy.errors import InputError, PlantRecordError
 from servo_energy.laws import get_law
 from servo_energy.optimize import optimize
-from servo_energy.plant import AxisModel
 from servo_energy.plant_record import datasheet_motor, load_plant
 from servo_energy.regeneration import BusModel, Policy
 from servo_energy.scenario import load_scenario
@@ -187,20 +186,6 @@ def test_max_T_bounds_the_optimum_and_says_so() -> None:
         optimize(axis, law, 0.25, "T", t1_ratio=1 / 3, max_duration=-1.0)
 
 
-def quickest_within_torque(axis: AxisModel, ramps: np.ndarray) -> tuple[float, float]:
-    """``(T, rho)``: the shortest trapezoid over 0.25 m whose peak torque keeps within the axis's
-    ``max_torque``, by bisection in T (peaks fall as T grows) at each ramp fraction given."""
-    law, limit, best = get_law("trapezoidal"), float(axis.max_torque), (math.inf, 0.0)
-    for rho in ramps:
-        slow, fast = 10.0, 0.1
-        for _ in range(60):
-            middle = math.sqrt(slow * fast)
-            keeps = float(motor_peaks(axis, law.plan(0.25, middle, rho * middle)).torque) <= limit
-            slow, fast = (middle, fast) if keeps else (slow, middle)
-        best = min(best, (slow, float(rho)))
-    return best
-
-
 def test_max_T_that_a_torque_limit_cannot_meet_is_reported() -> None:
     """A torque limit at 0.9 of the free optimum's peak on the Cartesian axis.  With t1 = T/3 it
     needs a longer T than 1.5 s: that bound cannot be met, so the move is the quickest that keeps
@@ -212,13 +197,13 @@ def test_max_T_that_a_torque_limit_cannot_meet_is_reported() -> None:
     law = get_law("trapezoidal")
     free = optimize(axis, law, 0.25, "T", t1_ratio=1 / 3)
     limited = replace(axis, max_torque=0.9 * float(motor_peaks(axis, free.move).torque))
-    at_third = quickest_within_torque(limited, np.array([1 / 3]))[0]
+    at_third = quickest_within_torque(limited, 0.25, np.array([1 / 3]))[0]
     assert at_third > 1.5
     for bound, met in ((1.5, False), (2.0, True), (100.0, True)):
         found = optimize(limited, law, 0.25, "T", t1_ratio=1 / 3, max_duration=bound)
         assert float(found.move.duration) == pytest.approx(at_third, rel=1e-9)
         assert (bool(found.feasible), bool(found.duration_bound_active)) == (met, not met)
-    quickest, ramp = quickest_within_torque(limited, np.linspace(0.3, 0.5, 41))
+    quickest, ramp = quickest_within_torque(limited, 0.25, np.linspace(0.3, 0.5, 41))
     assert 1.2 < quickest < 1.5
     unmet = optimize(limited, law, 0.25, "both", max_duration=1.2)
     assert float(unmet.move.duration) == pytest.approx(quickest, rel=1e-6)

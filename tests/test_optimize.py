@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from conftest import axes, fresh, log_uniform
+from conftest import axes, fresh, log_uniform, quickest_within_torque
 from servo_energy.coefficients import round_trip
 from servo_energy.energy import motor_peaks, move_energy, report
 from servo_energy.errors import InputError, ProfileError
@@ -17,6 +19,8 @@ from servo_energy.plant import AxisModel
 from servo_energy.regeneration import Policy
 
 AXIS = AxisModel(0.0066, 0.0117, 95.0, 0.161, 305.5, 0.0, 1.15, 0.726, 3.65)
+LOSSY = replace(AXIS, efficiency=0.9)
+"""AXIS behind a transmission of 90 % efficiency: the optimiser searches the piecewise round trip."""
 
 
 def energy_at(axis, law, distance, duration, rho=None):  # type: ignore[no-untyped-def]
@@ -272,27 +276,21 @@ def test_a_mode_read_at_run_time_is_its_literal(mode: str, timing: dict[str, flo
 
 
 def test_asymmetric_timing_on_a_lossy_axis_is_refused_however_it_is_spelt() -> None:
-    lossy = AxisModel(0.0066, 0.0117, 95.0, 0.161, 305.5, 0.0, 1.15, 0.726, 3.65, efficiency=0.9)
     with pytest.raises(InputError, match="^vary = 'asymmetric': asymmetric timing needs the net policy"):
-        optimize(lossy, get_law("trapezoidal"), 0.25, fresh("asymmetric"))  # type: ignore[arg-type]
+        optimize(LOSSY, get_law("trapezoidal"), 0.25, fresh("asymmetric"))  # type: ignore[arg-type]
 
 
 def test_a_torque_limit_moves_a_searched_optimum_to_the_quickest_move_that_keeps_it() -> None:
     """eta = 0.9 puts the optimiser on the piecewise search.  A torque limit at 0.9 of the free
     optimum's peak: the energy rises on either side of T*, so the best feasible T is the shortest
     that keeps the torque (bisection on the peak); the unconstrained optimum stays the free one."""
-    lossy = AxisModel(0.0066, 0.0117, 95.0, 0.161, 305.5, 0.0, 1.15, 0.726, 3.65, efficiency=0.9)
     law = get_law("trapezoidal")
-    free = optimize(lossy, law, 0.25, "T", t1_ratio=1 / 3)
-    limit = 0.9 * float(motor_peaks(lossy, free.move).torque)
-    limited = AxisModel(**{**vars(lossy), "max_torque": limit})
+    free = optimize(LOSSY, law, 0.25, "T", t1_ratio=1 / 3)
+    limit = 0.9 * float(motor_peaks(LOSSY, free.move).torque)
+    limited = replace(LOSSY, max_torque=limit)
     found = optimize(limited, law, 0.25, "T", t1_ratio=1 / 3)
-    slow, fast = 3.0 * float(free.move.duration), float(free.move.duration)
-    for _ in range(60):
-        middle = 0.5 * (slow + fast)
-        keeps = float(motor_peaks(limited, law.plan(0.25, middle, middle / 3)).torque) <= limit
-        slow, fast = (middle, fast) if keeps else (slow, middle)
-    assert float(found.move.duration) == pytest.approx(slow, rel=1e-6)
+    quickest = quickest_within_torque(limited, 0.25, np.array([1 / 3]))[0]
+    assert float(found.move.duration) == pytest.approx(quickest, rel=1e-6)
     assert bool(found.feasible) and bool(found.constraint_active)
     assert float(found.unconstrained.duration) == float(free.move.duration)
 
@@ -417,15 +415,14 @@ def test_the_searched_optimum_in_every_mode_and_unconstrained_on_request() -> No
     """eta = 0.9 (the piecewise search): "both" and "t1" are searched too (both at least as good as
     T at t1 = T/3); with constrained=False a torque limit the free optimum breaks is ignored, and
     the move is reported infeasible."""
-    lossy = AxisModel(0.0066, 0.0117, 95.0, 0.161, 305.5, 0.0, 1.15, 0.726, 3.65, efficiency=0.9)
     law = get_law("trapezoidal")
-    at_third = optimize(lossy, law, 0.25, "T", t1_ratio=1 / 3)
-    both = optimize(lossy, law, 0.25, "both")
+    at_third = optimize(LOSSY, law, 0.25, "T", t1_ratio=1 / 3)
+    both = optimize(LOSSY, law, 0.25, "both")
     assert float(both.energy_round_trip) <= float(at_third.energy_round_trip) * (1.0 + 1e-9)
-    fixed = optimize(lossy, law, 0.25, "t1", duration=float(at_third.move.duration))
+    fixed = optimize(LOSSY, law, 0.25, "t1", duration=float(at_third.move.duration))
     assert float(fixed.energy_round_trip) <= float(at_third.energy_round_trip) * (1.0 + 1e-9)
-    limit = 0.9 * float(motor_peaks(lossy, at_third.move).torque)
-    limited = AxisModel(**{**vars(lossy), "max_torque": limit})
+    limit = 0.9 * float(motor_peaks(LOSSY, at_third.move).torque)
+    limited = replace(LOSSY, max_torque=limit)
     ignored = optimize(limited, law, 0.25, "T", t1_ratio=1 / 3, constrained=False)
     assert float(ignored.move.duration) == float(at_third.move.duration)
     assert not bool(ignored.feasible) and not bool(ignored.constraint_active)
