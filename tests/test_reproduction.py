@@ -4,9 +4,18 @@ from __future__ import annotations
 
 import pytest
 
-from servo_energy.reproduction import reproduce
+from servo_energy.reproduction import ReproducedOptimum, reproduce
 
-ROWS = {(r.published.table, r.published.plant, r.published.profile, r.published.test): r for r in reproduce()}
+Rows = dict[tuple[int, str, str, str], ReproducedOptimum]
+
+
+@pytest.fixture(scope="module")
+def rows() -> Rows:
+    """Every published row reproduced, by (table, plant, profile, test).  Built when the first test
+    asks, not at import, so that a mutant of the optimiser reaches it (benchmarks/mutation.py)."""
+    return {
+        (r.published.table, r.published.plant, r.published.profile, r.published.test): r for r in reproduce()
+    }
 
 
 @pytest.mark.parametrize(
@@ -18,24 +27,24 @@ ROWS = {(r.published.table, r.published.plant, r.published.profile, r.published.
         ("cycloidal", "t1", 0.333, 3, 152.2),
     ],
 )
-def test_table_2(profile: str, test: str, location: float, digits: int, energy: float) -> None:
-    row = ROWS[(2, "cartesian_axis.toml", profile, test)]
+def test_table_2(rows: Rows, profile: str, test: str, location: float, digits: int, energy: float) -> None:
+    row = rows[(2, "cartesian_axis.toml", profile, test)]
     assert round(row.location, digits) == location
     assert abs(row.energy - energy) <= 0.2
     if test == "T":  # Test T energies agree to the printed digit
         assert round(row.energy, 1) == energy
 
 
-def test_table_2_trapezoidal_test_t_is_exact() -> None:
-    row = ROWS[(2, "cartesian_axis.toml", "trapezoidal", "T")]
+def test_table_2_trapezoidal_test_t_is_exact(rows: Rows) -> None:
+    row = rows[(2, "cartesian_axis.toml", "trapezoidal", "T")]
     assert row.location == pytest.approx(1.3713682, abs=1e-6)
     assert row.energy == pytest.approx(2 * 68.935105, abs=1e-5)  # round trip = 2 x one way
 
 
-def test_table_4_optimum_locations_under_our_reading() -> None:
+def test_table_4_optimum_locations_under_our_reading(rows: Rows) -> None:
     """R = 0.26/sqrt(2) puts both Test T optima at the paper's T (8.25 s; 23.3 s within 1.3%)."""
-    direct = ROWS[(4, "servo_bench_direct.toml", "trapezoidal", "T")]
-    planetary = ROWS[(4, "servo_bench_planetary.toml", "trapezoidal", "T")]
+    direct = rows[(4, "servo_bench_direct.toml", "trapezoidal", "T")]
+    planetary = rows[(4, "servo_bench_planetary.toml", "trapezoidal", "T")]
     assert round(direct.location, 2) == 8.25
     assert planetary.location == pytest.approx(23.3, rel=0.015)
     # energies: ours are below the paper's by 4-7 %; see docs/reproduction.md
@@ -43,7 +52,7 @@ def test_table_4_optimum_locations_under_our_reading() -> None:
     assert -5.0 < planetary.energy_deviation_percent < -3.0
 
 
-def test_table_4_case_2_test_t1_entry_is_impossible() -> None:
-    row = ROWS[(4, "servo_bench_planetary.toml", "trapezoidal", "t1")]
+def test_table_4_case_2_test_t1_entry_is_impossible(rows: Rows) -> None:
+    row = rows[(4, "servo_bench_planetary.toml", "trapezoidal", "t1")]
     brake_work = 10.0 * 100 * 3.141592653589793 / 3  # N m * load rad, J
     assert row.published.energy < brake_work < row.energy
