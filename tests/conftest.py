@@ -13,6 +13,7 @@ from hypothesis import settings
 from hypothesis import strategies as st
 
 from servo_energy.coefficients import round_trip
+from servo_energy.energy import motor_peaks
 from servo_energy.laws import PROFILES, get_law
 from servo_energy.plant import AxisModel
 
@@ -38,9 +39,6 @@ def quickest_within_torque(axis: AxisModel, distance: float, ramps: np.ndarray) 
     """``(T, rho)``: the shortest trapezoid over ``distance`` whose peak torque keeps within the
     axis's ``max_torque``, by bisection in T between 0.1 s and 10 s (peaks fall as T grows), at the
     best of the ramp fractions ``rho = t1/T`` given."""
-    from servo_energy.energy import motor_peaks
-    from servo_energy.laws import get_law
-
     law, limit, best = get_law("trapezoidal"), float(axis.max_torque), (math.inf, 0.0)
     for rho in ramps:
         slow, fast = 10.0, 0.1
