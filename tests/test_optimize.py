@@ -461,3 +461,36 @@ def test_a_speed_limit_at_fixed_T_shortens_the_ramps_and_says_so() -> None:
     assert float(limited.move.t1) < float(free.move.t1)
     assert float(motor_peaks(AXIS, limited.move).speed) == pytest.approx(0.95 * speed, rel=1e-9)
     assert bool(limited.feasible) and bool(limited.constraint_active)
+
+
+@pytest.mark.parametrize("efficiency", [1.0, 0.9])
+@pytest.mark.parametrize(
+    ("mode", "timing"), [("T", {"t1_ratio": 1 / 3}), ("t1", {"duration": 1.4}), ("both", {})]
+)
+def test_a_torque_limited_sweep_of_plants_is_each_plant_alone(
+    efficiency: float, mode: str, timing: dict[str, float]
+) -> None:
+    """Four load masses, each with its own torque limit: below the free optimum's peak (binding,
+    twice), above it (free), and below the friction's 2.02 N m (unreachable).  Each element of the
+    sweep is the optimum of its plant alone, and the limit is active exactly where it binds."""
+    masses = np.array([60.0, 95.0, 140.0, 200.0])
+    sweep = replace(LOSSY, load_inertia=masses, efficiency=efficiency)
+    law = get_law("trapezoidal")
+    free_peaks = motor_peaks(sweep, optimize(sweep, law, 0.25, mode, **timing).move).torque  # type: ignore[arg-type]
+    limits = np.append(np.array([0.97, 1.05, 0.98]) * free_peaks[:3], 1.0)
+    many = optimize(replace(sweep, max_torque=limits), law, 0.25, mode, **timing)  # type: ignore[arg-type]
+    assert many.constraint_active.tolist() == [True, False, True, False]
+    assert many.feasible.tolist() == [True, True, True, False]
+    for k, (mass, limit) in enumerate(zip(masses, limits, strict=True)):
+        plant = replace(sweep, load_inertia=float(mass), max_torque=float(limit))
+        one = optimize(plant, law, 0.25, mode, **timing)  # type: ignore[arg-type]
+        move = many.move
+        assert np.broadcast_to(move.duration, move.shape)[k] == pytest.approx(
+            float(one.move.duration), rel=1e-9, abs=0.0
+        )
+        assert np.broadcast_to(move.t1, move.shape)[k] == pytest.approx(float(one.move.t1), rel=1e-6, abs=0.0)
+        assert many.energy_round_trip[k] == pytest.approx(float(one.energy_round_trip), rel=1e-12, abs=0.0)
+        assert (bool(many.feasible[k]), bool(many.constraint_active[k])) == (
+            bool(one.feasible),
+            bool(one.constraint_active),
+        )

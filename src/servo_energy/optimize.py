@@ -195,11 +195,16 @@ def _searched(
     objective = Objective(axis, law, distance, policy, bus, dwell, constrained=False)
     timing = {"t1_ratio": t1_ratio, "duration": duration, "max_duration": max_duration}
     free = searched_timing(objective, mode, **timing)
-    if not (constrained and axis.has_limits) or np.all(motor_peaks(axis, free, dwell).feasible(axis)):
+    if not (constrained and axis.has_limits):
+        return free, free
+    free_feasible = np.asarray(motor_peaks(axis, free, dwell).feasible(axis), dtype=bool)
+    if np.all(free_feasible):
         return free, free  # the free optimum keeps within the limits: it is the constrained one
     bounded = searched_timing(replace(objective, constrained=True), mode, **timing)
-    # where no timing in the bracket is feasible, keep the free optimum (reported infeasible)
-    keep = np.asarray(motor_peaks(axis, bounded, dwell).feasible(axis), dtype=bool)
+    # each plant alone: its free optimum where that is feasible, else the bounded one where that is
+    # (else the free one again, reported infeasible), whatever the rest of the sweep needs
+    bounded_feasible = np.asarray(motor_peaks(axis, bounded, dwell).feasible(axis), dtype=bool)
+    keep = bounded_feasible & ~free_feasible
     duration = np.where(keep, bounded.duration, free.duration)
     ramp = None if bounded.t1 is None or free.t1 is None else np.where(keep, bounded.t1, free.t1)
     return law.plan(distance, duration, ramp, ramp), free
@@ -517,28 +522,28 @@ def _feasible_ramp_move(
 
     bound = np.inf if max_duration is None else float(max_duration)
 
-    def timing(rho: float) -> float:
-        """T(rho): the energy-optimal T for this rho (at most the bound), grown until feasible."""
-        shortest = min(float(optimal_duration(coefficients, law, distance, rho)), bound)
-        return float(_feasible_duration(axis, law, distance, shortest, rho))
+    def timing(rho: Real) -> FloatArray:
+        """T(rho): the energy-optimal T for each rho (at most the bound), grown until feasible."""
+        shortest = np.minimum(optimal_duration(coefficients, law, distance, rho), bound)
+        return _feasible_duration(axis, law, distance, shortest, rho)
 
-    def energy(rho: float) -> float:
+    def energy(rho: Real) -> FloatArray:
+        """E(T(rho), rho), J; inf where the feasible T exceeds the bound."""
         duration = timing(rho)
-        if duration > bound * (1.0 + 1e-12):
-            return np.inf
-        return float(move_energy(coefficients, _plan(law, distance, duration, rho)))
+        energies = np.asarray(move_energy(coefficients, _plan(law, distance, duration, rho)))
+        return np.where(duration > bound * (1.0 + 1e-12), np.inf, energies)
 
     from scipy import optimize as scipy_optimize  # only here: FMU hosts need numpy alone
 
-    objective: Callable[[float], float] = energy
-    energies = np.array([energy(r) for r in grid])
+    objective: Callable[[Real], FloatArray] = energy
+    energies = energy(grid)  # the whole grid in one vectorised pass
     if not np.any(np.isfinite(energies)):  # nothing feasible within max_T: the quickest feasible move
-        objective, energies = timing, np.array([timing(r) for r in grid])
+        objective, energies = timing, timing(grid)
     k = int(np.argmin(energies))
     bounds = (grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)])
     with np.errstate(invalid="ignore"):  # the energy is inf past max_T: Brent's steps may meet it
         refined = scipy_optimize.minimize_scalar(
-            objective, bounds=bounds, method="bounded", options={"xatol": 1e-10}
+            lambda r: float(objective(r)), bounds=bounds, method="bounded", options={"xatol": 1e-10}
         )
     rho = float(refined.x) if refined.fun <= energies[k] else float(grid[k])
     move = _plan(law, distance, timing(rho), rho)
