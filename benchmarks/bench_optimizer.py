@@ -169,6 +169,21 @@ def main() -> None:
             lambda law=law, mode=mode, extra=extra: optimize(limited, law, L, mode, **extra), 3
         )
         print(f"| {label} | {seconds:.3f} | {n / seconds:,.0f} | {np.mean(best.feasible):.0%} |")
+    binding_limit()
+
+
+def binding_limit(n: int = 8) -> None:
+    """A torque limit below the free optimum's peak (3.3 N m on the paper's axis, 60-95 kg loads):
+    mode T bisects T for the whole sweep at once, t1 and both search each plant alone."""
+    paper = AxisModel(0.0066, 0.0117, 95.0, 0.161, 305.5, 0.0, 1.15, 0.726, 3.65, None, 3.3)
+    plants = dataclasses.replace(paper, load_inertia=np.linspace(60.0, 95.0, n))
+    law = get_law("trapezoidal")
+    print(f"\n| a binding 3.3 N m torque limit, {n} loads | seconds | optimisations/s | limit active |")
+    print("|---|---|---|---|")
+    for mode, extra in (("T", {"t1_ratio": 1 / 3}), ("t1", {"duration": 1.4}), ("both", {})):
+        best, seconds = timed(lambda mode=mode, extra=extra: optimize(plants, law, L, mode, **extra), 1)
+        active = np.mean(best.constraint_active)
+        print(f"| trapezoidal {mode} | {seconds:.2f} | {n / seconds:,.1f} | {active:.0%} |")
 
 
 if __name__ == "__main__":
