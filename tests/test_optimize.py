@@ -494,3 +494,33 @@ def test_a_torque_limited_sweep_of_plants_is_each_plant_alone(
             bool(one.feasible),
             bool(one.constraint_active),
         )
+
+
+def test_asymmetric_timing_under_a_torque_limit_and_a_max_T_only_an_asymmetric_move_meets() -> None:
+    """Lifting under 4.5 N m: the quickest symmetric move that keeps the limit takes 1.90 s, an
+    asymmetric one (long acceleration, short braking) 1.44 s.  Under max_T = 1.5 s the optimum is at
+    the bound, feasible, and at least as good as the best feasible shape of a 0.005 grid there;
+    under max_T = 1.2 s nothing meets it, and the move is the quickest symmetric one (by bisection
+    over a grid of ramps, to the grid's 1e-6), reported infeasible, whatever the bound."""
+    axis = _limited(max_torque=4.5, gravity=95.0 * 9.81 * np.sin(0.3))
+    law, coefficients = get_law("trapezoidal"), round_trip(axis)
+    fractions = np.linspace(0.005, 0.995, 199)
+    r1, r3 = (r.ravel() for r in np.meshgrid(fractions, fractions, indexing="ij"))
+    r1, r3 = r1[r1 + r3 <= 1.0], r3[r1 + r3 <= 1.0]
+    moves = law.plan(0.25, 1.5, r1 * 1.5, r3 * 1.5)
+    keeps = np.asarray(motor_peaks(axis, moves).torque) <= 4.5
+    grid = float(np.min(move_energy(coefficients, moves)[keeps]))
+    found = optimize(axis, law, 0.25, "asymmetric", max_duration=1.5)
+    assert float(found.move.duration) == pytest.approx(1.5, rel=1e-9, abs=0.0)
+    assert bool(found.feasible) and bool(found.duration_bound_active)
+    assert float(motor_peaks(axis, found.move).torque) <= 4.5 * (1.0 + 1e-9)
+    assert grid * (1.0 - 1e-4) <= float(found.energy_round_trip) <= grid * (1.0 + 1e-12)
+    quickest, rho = quickest_within_torque(axis, 0.25, np.linspace(0.05, 0.5, 10))
+    assert quickest == pytest.approx(1.8986, rel=1e-4) and rho == 0.5
+    for bound in (1.2, 1.0):
+        unmet = optimize(axis, law, 0.25, "asymmetric", max_duration=bound)
+        assert not bool(unmet.feasible)
+        assert float(motor_peaks(axis, unmet.move).torque) <= 4.5 * (1.0 + 1e-9)
+        assert quickest * (1.0 - 1e-6) <= float(unmet.move.duration) <= quickest * (1.0 + 1e-12)
+        assert float(unmet.move.t1) == float(unmet.move.t3)  # symmetric, nearly triangular
+        assert 0.49 <= float(unmet.move.t1) / float(unmet.move.duration) <= 0.5

@@ -380,10 +380,15 @@ def _asymmetric(
     from scipy import optimize as scipy_optimize  # only here: FMU hosts need numpy alone
 
     start = _unconstrained(coefficients, axis, law, distance, "both", None, None, max_duration)
+    bound = np.inf if max_duration is None else float(max_duration) * (1.0 + 1e-12)
     if limits:
         start = _constrained(axis, coefficients, law, distance, "both", start, max_duration)
+        if max_duration is not None and float(start.duration) > bound:  # no symmetric move within max_T
+            start = _asymmetric_start(axis, coefficients, law, distance, float(max_duration), start)
+            if float(start.duration) > bound:  # nor one of the grid's: the caller reports it infeasible
+                return start
     t0 = float(start.duration)
-    rho0 = float(np.asarray(start.t1)) / t0
+    z0 = np.array([0.0, float(np.asarray(start.t1)) / t0, float(np.asarray(start.t3)) / t0])
 
     def timing(z: FloatArray) -> tuple[float, float, float]:
         """``(T, t1/T, t3/T)``; SLSQP may step past t1 + t3 = T, which is projected back."""
@@ -402,7 +407,7 @@ def _asymmetric(
         constraints.append({"type": "ineq", "fun": margin})
     result = scipy_optimize.minimize(
         energy,
-        np.array([0.0, rho0, rho0]),
+        z0,
         method="SLSQP",
         bounds=[
             (-5.0, 5.0 if max_duration is None else float(np.log(float(max_duration) / t0))),
@@ -412,12 +417,46 @@ def _asymmetric(
         constraints=constraints,
         options={"ftol": 1e-14, "maxiter": 500},
     )
-    duration, r1, r3 = timing(result.x)
-    if limits:  # the sampled torque peak is not smooth: make SLSQP's answer feasible by growing T
-        duration = float(_feasible_duration(axis, law, distance, duration, r1, r3))
+    z = result.x
+    if limits and margin(z) < 0.0:  # the sampled peak is not smooth: SLSQP may end just infeasible
+        grown = float(_feasible_duration(axis, law, distance, *timing(z)))
+        if grown <= bound:
+            z = np.array([np.log(grown / t0), z[1], z[2]])
+        else:  # growing T would break max_T: step back towards the (feasible) start instead
+            step = bisect(
+                lambda f: np.array(-margin(z0 + float(f) * (z - z0))),
+                np.array(1.0),
+                np.array(0.0),
+                iterations=60,
+                non_positive_side=True,
+            )
+            z = z0 + float(step) * (z - z0)
+    duration, r1, r3 = timing(z)
     found = law.plan(distance, duration, r1 * duration, r3 * duration)
-    # SLSQP stops within its tolerance: never return worse than the symmetric start
+    # SLSQP stops within its tolerance: never return worse than the start
     return min((found, start), key=lambda move: float(move_energy(coefficients, move)))
+
+
+def _asymmetric_start(
+    axis: AxisModel,
+    coefficients: EnergyCoefficients,
+    law: ThreePhaseLaw,
+    distance: Real,
+    max_duration: float,
+    symmetric: Move,
+) -> Move:
+    """One plant whose quickest feasible symmetric move, ``symmetric``, is longer than
+    ``max_duration`` (s): the feasible shape of least energy at T = max_duration on a 0.02 grid of
+    (t1/T, t3/T) with ``t1 + t3 <= T``, else ``symmetric`` (which the caller reports infeasible)."""
+    fractions = np.linspace(0.02, 0.98, 49)
+    r1, r3 = (r.ravel() for r in np.meshgrid(fractions, fractions, indexing="ij"))
+    r1, r3 = r1[r1 + r3 <= 1.0], r3[r1 + r3 <= 1.0]
+    feasible = _margin(axis, law, distance, max_duration, r1, r3) <= 0.0
+    if not np.any(feasible):
+        return symmetric
+    moves = law.plan(distance, max_duration, r1 * max_duration, r3 * max_duration)
+    k = int(np.argmin(np.where(feasible, move_energy(coefficients, moves), np.inf)))
+    return law.plan(distance, max_duration, r1[k] * max_duration, r3[k] * max_duration)
 
 
 def _margin(
