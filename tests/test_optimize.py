@@ -213,10 +213,23 @@ def test_a_constant_force_too_small_for_a_finite_optimum_is_refused_by_its_loss(
 def test_refusals_name_the_field() -> None:
     with pytest.raises(ProfileError, match="poly4567"):
         optimize(AXIS, get_law("poly4567"), 0.25, "t1", duration=1.0)
-    with pytest.raises(InputError, match="t1_ratio"):
-        optimize(AXIS, get_law("trapezoidal"), 0.25, "T", t1_ratio=0.7)
+    for ratio in (0.7, 0.5000001, 0.0, -0.1):  # t1_ratio in (0, 1/2]: refused by its own name
+        with pytest.raises(InputError, match=r"^t1_ratio = \S+: must be in \(0, 0.5\]"):
+            optimize(AXIS, get_law("trapezoidal"), 0.25, "T", t1_ratio=ratio)
     with pytest.raises(InputError, match="T"):
         optimize(AXIS, get_law("trapezoidal"), 0.25, "t1")
+
+
+def test_a_triangular_move_is_a_valid_ramp_fraction() -> None:
+    """t1_ratio = 1/2 (no cruise) is inside the interval: T* by the closed form, the motor's peak
+    speed a triangle's, 2 L / (T Kr)."""
+    best = optimize(AXIS, get_law("trapezoidal"), 0.25, "T", t1_ratio=0.5)
+    assert float(best.move.t1) == float(best.move.t3) == 0.5 * float(best.move.duration)
+    speed = 2.0 * 0.25 / (float(best.move.duration) * AXIS.ratio)
+    assert float(motor_peaks(AXIS, best.move).speed) == pytest.approx(speed, rel=1e-12, abs=0.0)
+    grid = float(best.move.duration) * np.geomspace(0.5, 2.0, 2001)
+    energies = energy_at(AXIS, get_law("trapezoidal"), 0.25, grid, 0.5)
+    assert float(best.energy_round_trip) <= float(np.min(energies))
 
 
 def test_max_T_is_a_finite_positive_time_and_bounds_a_given_T() -> None:
