@@ -74,6 +74,7 @@ def test_ramp_optimum_beats_a_dense_grid(axis, name, distance, duration) -> None
 @given(axes(), st.sampled_from(["trapezoidal", "cycloidal"]), log_uniform(1e-2, 5.0))
 def test_joint_optimum_beats_a_2d_grid_and_asymmetric_is_symmetric(axis, name, distance) -> None:  # type: ignore[no-untyped-def]
     law = get_law(name)
+    assume(not 0.0 < round_trip(axis).c4 < 1e-200)  # a gravity of ~1e-150 N: T* may overflow (tested above)
     if round_trip(axis).c4 == 0.0:
         return
     both = optimize(axis, law, distance, "both")
@@ -537,3 +538,17 @@ def test_asymmetric_timing_under_a_torque_limit_and_a_max_T_only_an_asymmetric_m
         assert quickest * (1.0 - 1e-6) <= float(unmet.move.duration) <= quickest * (1.0 + 1e-12)
         assert float(unmet.move.t1) == float(unmet.move.t3)  # symmetric, nearly triangular
         assert 0.49 <= float(unmet.move.t1) / float(unmet.move.duration) <= 0.5
+
+
+def test_asymmetric_timing_under_a_torque_limit_and_a_max_T_the_optimum_keeps() -> None:
+    """Lifting under 6 N m the asymmetric optimum takes 1.19 s: a max_T of 2 s changes nothing."""
+    axis = _limited(max_torque=6.0, gravity=95.0 * 9.81 * np.sin(0.3))
+    law = get_law("trapezoidal")
+    free = optimize(axis, law, 0.25, "asymmetric")
+    bounded = optimize(axis, law, 0.25, "asymmetric", max_duration=2.0)
+    assert float(free.move.duration) < 1.2 and bool(free.feasible) and bool(bounded.feasible)
+    assert not bool(bounded.duration_bound_active)
+    for name in ("duration", "t1", "t3"):
+        assert float(getattr(bounded.move, name)) == pytest.approx(
+            float(getattr(free.move, name)), rel=1e-12, abs=0.0
+        )

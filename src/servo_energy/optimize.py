@@ -417,21 +417,11 @@ def _asymmetric(
         constraints=constraints,
         options={"ftol": 1e-14, "maxiter": 500},
     )
-    z = result.x
-    if limits and margin(z) < 0.0:  # the sampled peak is not smooth: SLSQP may end just infeasible
-        grown = float(_feasible_duration(axis, law, distance, *timing(z)))
-        if grown <= bound:
-            z = np.array([np.log(grown / t0), z[1], z[2]])
-        else:  # growing T would break max_T: step back towards the (feasible) start instead
-            step = bisect(
-                lambda f: np.array(-margin(z0 + float(f) * (z - z0))),
-                np.array(1.0),
-                np.array(0.0),
-                iterations=60,
-                non_positive_side=True,
-            )
-            z = z0 + float(step) * (z - z0)
-    duration, r1, r3 = timing(z)
+    duration, r1, r3 = timing(result.x)
+    if limits:  # the sampled torque peak is not smooth: make SLSQP's answer feasible by growing T
+        duration = float(_feasible_duration(axis, law, distance, duration, r1, r3))
+    if duration > bound:  # grown past max_T: the start keeps both
+        return start
     found = law.plan(distance, duration, r1 * duration, r3 * duration)
     # SLSQP stops within its tolerance: never return worse than the start
     return min((found, start), key=lambda move: float(move_energy(coefficients, move)))
@@ -450,7 +440,8 @@ def _asymmetric_start(
     (t1/T, t3/T) with ``t1 + t3 <= T``, else ``symmetric`` (which the caller reports infeasible)."""
     fractions = np.linspace(0.02, 0.98, 49)
     r1, r3 = (r.ravel() for r in np.meshgrid(fractions, fractions, indexing="ij"))
-    r1, r3 = r1[r1 + r3 <= 1.0], r3[r1 + r3 <= 1.0]
+    inside = r1 + r3 <= 1.0
+    r1, r3 = r1[inside], r3[inside]
     feasible = _margin(axis, law, distance, max_duration, r1, r3) <= 0.0
     if not np.any(feasible):
         return symmetric
