@@ -367,16 +367,11 @@ def test_asymmetric_timing_under_a_max_T_below_the_optimum() -> None:
     assert float(asymmetric.energy_round_trip) == pytest.approx(float(symmetric.energy_round_trip), rel=1e-9)
 
 
-def test_asymmetric_timing_under_a_torque_limit_against_a_grid_of_ramps() -> None:
-    """Lifting under a torque limit: for every (t1/T, t3/T) on a 0.02 grid the best T is T* of
-    that shape (the closed form's quartic) or, where T* breaks the limit, the shortest T that
-    keeps it (bisection on the peak); the optimiser is at least as good as the best of the grid,
-    and within 1e-4 of it (the grid's own spacing costs about 2e-5)."""
-    axis = _limited(max_torque=4.5, gravity=95.0 * 9.81 * np.sin(0.3))
-    law, distance, coefficients = get_law("trapezoidal"), 0.25, round_trip(axis)
-    fractions = np.linspace(0.02, 0.98, 49)
-    r1, r3 = (r.ravel() for r in np.meshgrid(fractions, fractions, indexing="ij"))
-    r1, r3 = r1[r1 + r3 <= 1.0], r3[r1 + r3 <= 1.0]
+def best_feasible_durations(axis, law, distance, r1, r3):  # type: ignore[no-untyped-def]
+    """For each shape (t1/T, t3/T) the least-energy T that keeps the axis's max_torque: T* of that
+    shape (the closed form's quartic, E(T) falling up to it and rising after), or where T* breaks
+    the limit the shortest T that keeps it (60 geometric bisections: the peak falls as T grows)."""
+    coefficients, limit = round_trip(axis), float(axis.max_torque)
     iv, ia = law.shape_integrals(r1, r3)
     viscous = coefficients.c2 * distance**2 * iv
     quartic = 12.0 * coefficients.c4 * coefficients.c1 * distance**2 * ia
@@ -384,19 +379,49 @@ def test_asymmetric_timing_under_a_torque_limit_against_a_grid_of_ramps() -> Non
 
     def excess(duration: np.ndarray) -> np.ndarray:
         move = law.plan(distance, duration, r1 * duration, r3 * duration)
-        return np.asarray(motor_peaks(axis, move).torque) - 4.5
+        return np.asarray(motor_peaks(axis, move).torque) - limit
 
     slow, fast = 8.0 * best, best.copy()
     for _ in range(60):
         middle = np.sqrt(slow * fast)
         keeps = excess(middle) <= 0.0
         slow, fast = np.where(keeps, middle, slow), np.where(keeps, fast, middle)
-    duration = np.where(excess(best) <= 0.0, best, slow)
+    return np.where(excess(best) <= 0.0, best, slow)
+
+
+def test_asymmetric_timing_under_a_torque_limit_against_a_grid_of_ramps() -> None:
+    """Lifting under a torque limit: for every (t1/T, t3/T) on a 0.02 grid the best T is
+    ``best_feasible_durations``; the optimiser is at least as good as the best of the grid, and
+    within 1e-4 of it (the grid's own spacing costs about 2e-5)."""
+    axis = _limited(max_torque=4.5, gravity=95.0 * 9.81 * np.sin(0.3))
+    law, distance, coefficients = get_law("trapezoidal"), 0.25, round_trip(axis)
+    fractions = np.linspace(0.02, 0.98, 49)
+    r1, r3 = (r.ravel() for r in np.meshgrid(fractions, fractions, indexing="ij"))
+    r1, r3 = r1[r1 + r3 <= 1.0], r3[r1 + r3 <= 1.0]
+    duration = best_feasible_durations(axis, law, distance, r1, r3)
     grid = np.min(move_energy(coefficients, law.plan(distance, duration, r1 * duration, r3 * duration)))
     found = optimize(axis, law, distance, "asymmetric")
     assert bool(found.feasible)
     assert float(found.energy_round_trip) <= float(grid) * (1.0 + 1e-12)
     assert float(found.energy_round_trip) >= float(grid) * (1.0 - 1e-4)
+
+
+@pytest.mark.parametrize("limit", [2.7, 2.8, 3.0, 3.15, 3.2, 3.25, 3.3])
+def test_a_binding_torque_limit_in_mode_both_against_a_fine_grid_of_ramps(limit: float) -> None:
+    """T and t1 = t3 free under a torque limit below the free optimum's 3.44 N m peak: for each of
+    4901 ramp fractions rho in [0.01, 0.5] the best T is ``best_feasible_durations``; the optimiser
+    is at least as good as the best of them (1e-9) and within 1e-6 of it (seven limits, so the best
+    ramp, 0.356 to 0.448, falls at different places between the optimiser's 48 scanned ones)."""
+    axis = _limited(max_torque=limit)
+    law, distance, coefficients = get_law("trapezoidal"), 0.25, round_trip(axis)
+    rho = np.linspace(0.01, 0.5, 4901)
+    duration = best_feasible_durations(axis, law, distance, rho, rho)
+    grid = float(
+        np.min(move_energy(coefficients, law.plan(distance, duration, rho * duration, rho * duration)))
+    )
+    found = optimize(axis, law, distance, "both")
+    assert bool(found.feasible) and bool(found.constraint_active)
+    assert grid * (1.0 - 1e-6) <= float(found.energy_round_trip) <= grid * (1.0 + 1e-9)
 
 
 @pytest.mark.parametrize(("mode", "timing"), [("T", {"t1_ratio": 1 / 3}), ("both", {})])
