@@ -369,6 +369,8 @@ def _asymmetric(
 
     Unconstrained, the optimum is symmetric (int v^2 depends on t1 + t3 only and
     1/t1 + 1/t3 is least at t1 = t3); limits, with gravity, can make it asymmetric.
+    SLSQP starts from the best feasible symmetric move, or, where that is longer than
+    ``max_duration``, from the best feasible shape at T = max_duration (``_asymmetric_start``).
     """
     if np.ndim(coefficients.c1) or np.ndim(distance):
         return _per_element(
