@@ -121,6 +121,25 @@ def test_brake_power_flows_through_the_bus_and_the_chopper_takes_the_excess() ->
     assert slow.energy.chopper == 0.0  # at T = 8 s the motor always draws more than the brake gives
 
 
+def test_a_brake_below_one_newton_metre_and_no_constant_resistance_at_all() -> None:
+    """The bench with a 0.1 N m brake (1 N m with its 0.90 N m of friction): the brake takes
+    T_l U on each move, and the brake motor's share of the constant torque is the brake's
+    0.1 / 0.996.  With neither friction nor brake the drivetrain still runs (no 0/0 share): only
+    its viscous friction resists, and both balances close."""
+    record = load_plant(PLANTS / "servo_bench_direct.toml")
+    values = record_values(record)
+    cycle = plan_cycle(CycleSettings("trapezoidal", 100 * math.pi, duration=2.5, t1=2.5 / 3), record.axis())
+    for brake, coulomb in ((0.1, values["friction.coulomb"]), (0.0, 0.0)):
+        changed = {**values, "brake.torque": brake, "friction.coulomb": coulomb}
+        start = Drivetrain(DrivetrainParameters("gear", changed)).capacitor_energy
+        plant = simulate("gear", changed, cycle)
+        e = plant.energy
+        assert e.brake == pytest.approx(2 * brake * 100 * math.pi, rel=1e-3, abs=0.0)
+        assert e.friction > 0.0
+        assert abs(motor_balance(plant)) <= 1e-9 * e.electrical
+        assert abs(bus_balance(plant, start)) <= 1e-9 * e.grid
+
+
 def test_in_position_the_drive_does_not_hunt() -> None:
     record = load_plant(PLANTS / "cartesian_axis.toml")
     values = record_values(record)
