@@ -136,6 +136,12 @@ MUTANTS = (
         "if (fabs(step.torque) < 0.5 * breakaway) return step;",
     ),
     Mutant(
+        "brake share zero under 1 N m of constant torque",
+        "friction.c",
+        "return total > 0.0 ? friction->brake / total : 0.0;",
+        "return total > 1.0 ? friction->brake / total : 0.0;",
+    ),
+    Mutant(
         "speed limit one-sided",
         "cascade_drive.c",
         "if (!(w > -drive->max_speed)) w = -drive->max_speed;",

@@ -21,7 +21,7 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 
-from conftest import ROOT
+from conftest import PLANTS, ROOT, scenario_copy
 from fmu_host import Loaded
 from servo_energy.cycle import CycleSampler, plan_cycle
 from servo_energy.drive.drivetrain import Drivetrain, DrivetrainParameters
@@ -102,6 +102,25 @@ def test_compiled_plant_equals_the_python_specification(fmus: Path, scenario: Pa
     # and the balance closes in the compiled plant
     electrical = np.max(np.abs(compiled[:, OUTPUTS.index("energy_electrical")]))
     assert np.max(np.abs(compiled[:, OUTPUTS.index("energy_balance_residual")])) <= 1e-12 * electrical
+
+
+@pytest.mark.parametrize(("brake", "coulomb"), [("0.1", "0.8961"), ("0.0", "0.0")])
+def test_compiled_plant_with_a_small_brake_or_none_equals_the_specification(
+    fmus: Path, tmp_path: Path, brake: str, coulomb: str
+) -> None:
+    """The bench with a 0.1 N m brake (1 N m of constant torque with its friction: the brake
+    motor's share 0.1 / 0.996), and with neither friction nor brake (no 0/0 share)."""
+    record = (PLANTS / "servo_bench_direct.toml").read_text()
+    changes = (("torque = 10.0 ", f"torque = {brake} "), ("coulomb = 0.8961 ", f"coulomb = {coulomb} "))
+    for old, new in changes:
+        assert old in record, old
+        record = record.replace(old, new)
+    (tmp_path / "bench.toml").write_text(record)
+    plant = (f"{PLANTS}/servo_bench_direct.toml", "bench.toml")
+    scenario = scenario_copy(tmp_path, "bench_direct_test_T", plant)
+    parameters, references, specification = specification_run(scenario)
+    compiled = compiled_run(fmus / "gear" / "ServoPlant.fmu", parameters, references, 1e-3)
+    assert_same_traces(compiled, specification)
 
 
 def test_binary_needs_no_python_and_only_old_glibc(fmus: Path) -> None:
