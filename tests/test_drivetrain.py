@@ -9,6 +9,7 @@ import pytest
 from conftest import PLANTS
 from servo_energy.coefficients import move_coefficients, round_trip
 from servo_energy.cycle import CycleSettings, plan_cycle
+from servo_energy.drive.components import LossyTransmission
 from servo_energy.drive.drivetrain import Drivetrain, DrivetrainParameters
 from servo_energy.drive.parameters import Parameter, record_values
 from servo_energy.energy import move_energy
@@ -138,6 +139,25 @@ def test_a_brake_below_one_newton_metre_and_no_constant_resistance_at_all() -> N
         assert e.friction > 0.0
         assert abs(motor_balance(plant)) <= 1e-9 * e.electrical
         assert abs(bus_balance(plant, start)) <= 1e-9 * e.grid
+
+
+@pytest.mark.parametrize(("gravity", "unbalance"), [(0.0, 1.0), (0.0, -1.0), (30.0, 0.0), (12.0, 2.5)])
+def test_the_gravity_torque_is_the_potentials_difference_quotient(gravity: float, unbalance: float) -> None:
+    """``tau_g (theta1 - theta0) = P(q1) - P(q0)`` with ``P(q) = G q + U sin(q + phi)``, ``q = Kr
+    theta``; at rest (``theta1 = theta0``) it is the gradient ``Kr (G + U cos(q + phi))``.  An
+    unbalance of exactly +-1 N m, and none, included."""
+    ratio, angle = 0.2, 0.4
+    transmission = LossyTransmission(ratio, 1.0, gravity, unbalance, angle)
+
+    def potential(theta: float) -> float:
+        return gravity * ratio * theta + unbalance * math.sin(ratio * theta + angle)
+
+    for start, end in ((0.0, 0.3), (-2.0, 5.0), (7.0, 6.5)):
+        work = transmission.gravity_torque(start, end) * (end - start)
+        assert work == pytest.approx(potential(end) - potential(start), rel=1e-12, abs=0.0)
+    for theta in (0.0, 3.0):
+        holding = ratio * (gravity + unbalance * math.cos(ratio * theta + angle))
+        assert transmission.gravity_torque(theta, theta) == pytest.approx(holding, rel=1e-15, abs=0.0)
 
 
 def test_in_position_the_drive_does_not_hunt() -> None:
