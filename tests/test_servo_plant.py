@@ -104,12 +104,17 @@ def test_compiled_plant_equals_the_python_specification(fmus: Path, scenario: Pa
     assert np.max(np.abs(compiled[:, OUTPUTS.index("energy_balance_residual")])) <= 1e-12 * electrical
 
 
-@pytest.mark.parametrize(("brake", "coulomb"), [("0.1", "0.8961"), ("0.0", "0.0")])
+@pytest.mark.parametrize(
+    ("brake", "coulomb", "duration"),
+    [("0.1", "0.8961", "5.0"), ("0.0", "0.0", "5.0"), ("10.0", "0.8961", "2.0")],
+)
 def test_compiled_plant_with_a_small_brake_or_none_equals_the_specification(
-    fmus: Path, tmp_path: Path, brake: str, coulomb: str
+    fmus: Path, tmp_path: Path, brake: str, coulomb: str, duration: str
 ) -> None:
     """The bench with a 0.1 N m brake (1 N m of constant torque with its friction: the brake
-    motor's share 0.1 / 0.996), and with neither friction nor brake (no 0/0 share)."""
+    motor's share 0.1 / 0.996), with neither friction nor brake (no 0/0 share), and with its
+    10 N m brake at T = 2 s, where the brake generates more than the motor draws and the chopper's
+    duty holds the bus at V_on (at the shipped scenario's middle point, 5 s, it never opens)."""
     record = (PLANTS / "servo_bench_direct.toml").read_text()
     changes = (("torque = 10.0 ", f"torque = {brake} "), ("coulomb = 0.8961 ", f"coulomb = {coulomb} "))
     for old, new in changes:
@@ -117,10 +122,13 @@ def test_compiled_plant_with_a_small_brake_or_none_equals_the_specification(
         record = record.replace(old, new)
     (tmp_path / "bench.toml").write_text(record)
     plant = (f"{PLANTS}/servo_bench_direct.toml", "bench.toml")
-    scenario = scenario_copy(tmp_path, "bench_direct_test_T", plant)
+    shipped = "values = [2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 6.0, 8.0, 10.0, 12.0, 14.0, 16.0]"
+    scenario = scenario_copy(tmp_path, "bench_direct_test_T", plant, (shipped, f"values = [{duration}]"))
     parameters, references, specification = specification_run(scenario)
     compiled = compiled_run(fmus / "gear" / "ServoPlant.fmu", parameters, references, 1e-3)
     assert_same_traces(compiled, specification)
+    chopper = specification[:, OUTPUTS.index("energy_chopper")]
+    assert (chopper[-1] > 0.0) == (duration == "2.0")
 
 
 def test_binary_needs_no_python_and_only_old_glibc(fmus: Path) -> None:
