@@ -46,6 +46,7 @@ MODES: tuple[Mode, ...] = ("T", "t1", "both", "asymmetric")
 
 _RHO_MIN = 1e-9  # smallest ramp fraction t1/T searched
 _RHO_GRID = 48  # ramp fractions scanned to locate a constraint boundary (then refined)
+_BOUND_SLACK = 1e-12  # relative: a T this close above max_T meets it
 
 
 @dataclass(frozen=True)
@@ -131,7 +132,7 @@ def optimize(
     feasible = motor_peaks(axis, move, dwell).feasible(axis) if axis.has_limits else no_limits
     if max_duration is not None:
         feasible = np.asarray(feasible, dtype=bool) & (
-            np.asarray(move.duration) <= max_duration * (1.0 + 1e-12)
+            np.asarray(move.duration) <= max_duration * (1.0 + _BOUND_SLACK)
         )
     changed = np.asarray(move.duration) != np.asarray(unconstrained.duration)
     if move.t1 is not None and unconstrained.t1 is not None:
@@ -382,7 +383,7 @@ def _asymmetric(
     from scipy import optimize as scipy_optimize  # only here: FMU hosts need numpy alone
 
     start = _unconstrained(coefficients, axis, law, distance, "both", None, None, max_duration)
-    bound = np.inf if max_duration is None else float(max_duration) * (1.0 + 1e-12)
+    bound = np.inf if max_duration is None else float(max_duration) * (1.0 + _BOUND_SLACK)
     if limits:
         start = _constrained(axis, coefficients, law, distance, "both", start, max_duration)
         if max_duration is not None and float(start.duration) > bound:  # no symmetric move within max_T
@@ -563,7 +564,7 @@ def _feasible_ramp_move(
         """E(T(rho), rho), J; inf where the feasible T exceeds the bound."""
         duration = timing(rho)
         energies = np.asarray(move_energy(coefficients, _plan(law, distance, duration, rho)))
-        return np.where(duration > bound * (1.0 + 1e-12), np.inf, energies)
+        return np.where(duration > bound * (1.0 + _BOUND_SLACK), np.inf, energies)
 
     from scipy import optimize as scipy_optimize  # only here: FMU hosts need numpy alone
 
