@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 from pathlib import Path
@@ -35,19 +34,32 @@ def fresh(text: str) -> str:
     return built
 
 
+def shortest_within_torque(  # type: ignore[no-untyped-def]
+    axis: AxisModel, law, distance: float, r1: np.ndarray, r3: np.ndarray, fast: np.ndarray, slow: np.ndarray
+) -> np.ndarray:
+    """For each shape ``(t1/T, t3/T)`` the shortest T in ``[fast, slow]``, s, whose motor peak
+    torque keeps within the axis's ``max_torque``: 60 geometric bisections (the peak falls as T
+    grows), ending on the side that keeps (``slow`` itself where nothing in the bracket does)."""
+    limit = float(axis.max_torque)
+    for _ in range(60):
+        middle = np.sqrt(slow * fast)
+        move = law.plan(distance, middle, r1 * middle, r3 * middle)
+        keeps = np.asarray(motor_peaks(axis, move).torque) <= limit
+        slow, fast = np.where(keeps, middle, slow), np.where(keeps, fast, middle)
+    return np.asarray(slow)
+
+
 def quickest_within_torque(axis: AxisModel, distance: float, ramps: np.ndarray) -> tuple[float, float]:
-    """``(T, rho)``: the shortest trapezoid over ``distance`` whose peak torque keeps within the
-    axis's ``max_torque``, by bisection in T between 0.1 s and 10 s (peaks fall as T grows), at the
-    best of the ramp fractions ``rho = t1/T`` given."""
-    law, limit, best = get_law("trapezoidal"), float(axis.max_torque), (math.inf, 0.0)
-    for rho in ramps:
-        slow, fast = 10.0, 0.1
-        for _ in range(60):
-            middle = math.sqrt(slow * fast)
-            keeps = float(motor_peaks(axis, law.plan(distance, middle, rho * middle)).torque) <= limit
-            slow, fast = (middle, fast) if keeps else (slow, middle)
-        best = min(best, (slow, float(rho)))
-    return best
+    """``(T, rho)``: the shortest symmetric trapezoid over ``distance`` whose peak torque keeps
+    within the axis's ``max_torque`` (``shortest_within_torque`` between 0.1 s and 10 s), at the
+    best of the ramp fractions ``rho = t1/T`` given (the first, where several tie)."""
+    ramps = np.asarray(ramps, dtype=float)
+    ends = np.ones_like(ramps)
+    durations = shortest_within_torque(
+        axis, get_law("trapezoidal"), distance, ramps, ramps, 0.1 * ends, 10.0 * ends
+    )
+    best = int(np.argmin(durations))
+    return float(durations[best]), float(ramps[best])
 
 
 def log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from conftest import axes, fresh, log_uniform, quickest_within_torque
+from conftest import axes, fresh, log_uniform, quickest_within_torque, shortest_within_torque
 from servo_energy.coefficients import round_trip
 from servo_energy.energy import motor_peaks, move_energy, report
 from servo_energy.errors import InputError, ProfileError
@@ -370,23 +370,15 @@ def test_asymmetric_timing_under_a_max_T_below_the_optimum() -> None:
 def best_feasible_durations(axis, law, distance, r1, r3):  # type: ignore[no-untyped-def]
     """For each shape (t1/T, t3/T) the least-energy T that keeps the axis's max_torque: T* of that
     shape (the closed form's quartic, E(T) falling up to it and rising after), or where T* breaks
-    the limit the shortest T that keeps it (60 geometric bisections: the peak falls as T grows)."""
+    the limit the shortest T up to 8 T* that keeps it (``shortest_within_torque``)."""
     coefficients, limit = round_trip(axis), float(axis.max_torque)
     iv, ia = law.shape_integrals(r1, r3)
     viscous = coefficients.c2 * distance**2 * iv
     quartic = 12.0 * coefficients.c4 * coefficients.c1 * distance**2 * ia
     best = np.sqrt((viscous + np.sqrt(viscous**2 + quartic)) / (2.0 * coefficients.c4))
-
-    def excess(duration: np.ndarray) -> np.ndarray:
-        move = law.plan(distance, duration, r1 * duration, r3 * duration)
-        return np.asarray(motor_peaks(axis, move).torque) - limit
-
-    slow, fast = 8.0 * best, best.copy()
-    for _ in range(60):
-        middle = np.sqrt(slow * fast)
-        keeps = excess(middle) <= 0.0
-        slow, fast = np.where(keeps, middle, slow), np.where(keeps, fast, middle)
-    return np.where(excess(best) <= 0.0, best, slow)
+    free = law.plan(distance, best, r1 * best, r3 * best)
+    keeps = np.asarray(motor_peaks(axis, free).torque) <= limit
+    return np.where(keeps, best, shortest_within_torque(axis, law, distance, r1, r3, best.copy(), 8.0 * best))
 
 
 def test_asymmetric_timing_under_a_torque_limit_against_a_grid_of_ramps() -> None:
