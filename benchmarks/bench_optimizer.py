@@ -173,17 +173,20 @@ def main() -> None:
 
 
 def binding_limit(n: int = 8) -> None:
-    """A torque limit below the free optimum's peak (3.3 N m on the paper's axis, 60-95 kg loads):
-    mode T bisects T for the whole sweep at once, t1 and both search each plant alone."""
+    """A torque limit below the free optimum's peak (3.3 N m on the paper's axis, 60-95 kg loads),
+    lossless (the closed form) and behind a 90 % transmission (the search): mode T finds T for the
+    whole sweep at once, t1 and both solve each plant alone."""
     paper = AxisModel(0.0066, 0.0117, 95.0, 0.161, 305.5, 0.0, 1.15, 0.726, 3.65, None, 3.3)
-    plants = dataclasses.replace(paper, load_inertia=np.linspace(60.0, 95.0, n))
     law = get_law("trapezoidal")
-    print(f"\n| a binding 3.3 N m torque limit, {n} loads | seconds | optimisations/s | limit active |")
-    print("|---|---|---|---|")
-    for mode, extra in (("T", {"t1_ratio": 1 / 3}), ("t1", {"duration": 1.4}), ("both", {})):
-        best, seconds = timed(lambda mode=mode, extra=extra: optimize(plants, law, L, mode, **extra), 1)
-        active = np.mean(best.constraint_active)
-        print(f"| trapezoidal {mode} | {seconds:.2f} | {n / seconds:,.1f} | {active:.0%} |")
+    header = f"a binding 3.3 N m torque limit, {n} loads"
+    print(f"\n| {header} | path | seconds | optimisations/s | limit active |")
+    print("|---|---|---|---|---|")
+    for efficiency, path in ((1.0, "closed form"), (0.9, "search")):
+        plants = dataclasses.replace(paper, load_inertia=np.linspace(60.0, 95.0, n), efficiency=efficiency)
+        for mode, extra in (("T", {"t1_ratio": 1 / 3}), ("t1", {"duration": 1.4}), ("both", {})):
+            best, seconds = timed(lambda m=mode, x=extra, p=plants: optimize(p, law, L, m, **x), 1)
+            active = np.mean(best.constraint_active)
+            print(f"| trapezoidal {mode} | {path} | {seconds:.2f} | {n / seconds:,.1f} | {active:.0%} |")
 
 
 if __name__ == "__main__":

@@ -309,6 +309,48 @@ def test_a_torque_limit_moves_a_searched_optimum_to_the_quickest_move_that_keeps
     assert float(found.unconstrained.duration) == float(free.move.duration)
 
 
+def test_a_binding_torque_limit_on_a_lossy_axis_in_mode_both_against_a_grid_of_moves() -> None:
+    """eta = 0.9 (the search path), T and t1 = t3 free, the torque limit at 0.9 of the free
+    optimum's peak: the best feasible move lies on the limit's boundary at t1/T = 0.388, off the
+    free optimum's 1/3, where a search along T then rho stops.  Against 451 ramp fractions, each
+    at 41 durations from its shortest feasible T up to 1.5 times it: the optimiser is at least as
+    good as the best of them (1e-9), within 1e-6 of it, feasible, the limit active."""
+    law = get_law("trapezoidal")
+    free = optimize(LOSSY, law, 0.25, "both")
+    limited = replace(LOSSY, max_torque=0.9 * float(motor_peaks(LOSSY, free.move).torque))
+    rho = np.linspace(0.05, 0.5, 451)[:, None]
+    ones = np.ones_like(rho)
+    shortest = shortest_within_torque(limited, law, 0.25, rho, rho, 0.3 * ones, 10.0 * ones)
+    durations = shortest * np.geomspace(1.0, 1.5, 41)[None, :]
+    moves = law.plan(0.25, durations, rho * durations, rho * durations)
+    grid = float(np.min(report(limited, moves).energy_round_trip))
+    found = optimize(limited, law, 0.25, "both")
+    assert bool(found.feasible) and bool(found.constraint_active)
+    assert grid * (1.0 - 1e-6) <= float(found.energy_round_trip) <= grid * (1.0 + 1e-9)
+
+
+def test_an_unmet_max_T_on_a_lossy_axis_gives_the_quickest_move_that_keeps_the_limit() -> None:
+    """The search path (eta = 0.9) as the closed form (test_machine_models): the torque limit at
+    0.9 of the free optimum's peak.  Under a bound below the quickest move at t1 = T/3 that keeps it
+    (bisection on the peak), mode T returns that move, reported infeasible with the bound active;
+    mode both under a bound below the quickest move over every ramp returns that one (t1/T about
+    1/2, no slower than the best of 41 ramps, within 1e-6)."""
+    law = get_law("trapezoidal")
+    free = optimize(LOSSY, law, 0.25, "T", t1_ratio=1 / 3)
+    limited = replace(LOSSY, max_torque=0.9 * float(motor_peaks(LOSSY, free.move).torque))
+    at_third = quickest_within_torque(limited, 0.25, np.array([1 / 3]))[0]
+    for bound in (0.5 * at_third, 0.95 * at_third):
+        unmet = optimize(limited, law, 0.25, "T", t1_ratio=1 / 3, max_duration=bound)
+        assert float(unmet.move.duration) == pytest.approx(at_third, rel=1e-9, abs=0.0)
+        assert (bool(unmet.feasible), bool(unmet.duration_bound_active)) == (False, True)
+    quickest, ramp = quickest_within_torque(limited, 0.25, np.linspace(0.3, 0.5, 41))
+    unmet = optimize(limited, law, 0.25, "both", max_duration=0.9 * quickest)
+    assert quickest * (1.0 - 1e-6) <= float(unmet.move.duration) <= quickest * (1.0 + 1e-9)
+    assert float(np.asarray(unmet.move.t1)) / float(unmet.move.duration) == pytest.approx(ramp, abs=1e-3)
+    assert (bool(unmet.feasible), bool(unmet.duration_bound_active)) == (False, True)
+    assert float(motor_peaks(limited, unmet.move).torque) <= float(limited.max_torque) * (1.0 + 1e-12)
+
+
 def test_asymmetric_timing_of_a_distance_sweep_is_each_distance_alone() -> None:
     """Lifting under a torque limit (the asymmetric optimum is asymmetric there): one plant, two
     distances; each element equals its own optimisation, and the unconstrained move is the

@@ -38,6 +38,7 @@ from .laws.optimal import cost_shape_slope
 from .plant import AxisModel
 from .regeneration import DEFAULT_BUS, NET, BusModel, Policy
 from .roots import bisect
+from .search import Objective, searched_timing
 
 __all__ = ["MODES", "Mode", "Optimum", "optimize"]
 
@@ -45,7 +46,7 @@ Mode = Literal["T", "t1", "both", "asymmetric"]
 MODES: tuple[Mode, ...] = ("T", "t1", "both", "asymmetric")
 
 _RHO_MIN = 1e-9  # smallest ramp fraction t1/T searched
-_RHO_GRID = 48  # ramp fractions scanned to locate a constraint boundary (then refined)
+_RHO_GRID = np.linspace(1.0 / 48, 0.5, 48)  # ramp fractions scanned to locate a constraint boundary
 _BOUND_SLACK = 1e-12  # relative: a T this close above max_T meets it
 
 
@@ -186,8 +187,6 @@ def _searched(
     max_duration: Real | None,
 ) -> tuple[Move, Move]:
     """``(best feasible, unconstrained)`` by search on the piecewise round trip."""
-    from .search import Objective, searched_timing
-
     if mode == "asymmetric":
         raise InputError(
             "vary", mode, "asymmetric timing needs the net policy on a lossless axis without rated_torque"
@@ -201,14 +200,57 @@ def _searched(
     free_feasible = np.asarray(motor_peaks(axis, free, dwell).feasible(axis), dtype=bool)
     if np.all(free_feasible):
         return free, free  # the free optimum keeps within the limits: it is the constrained one
+    if mode == "both":  # each plant whose free optimum breaks a limit: T(rho) grown to feasible
+        return _searched_ramp_moves(objective, free, free_feasible, max_duration), free
     bounded = searched_timing(replace(objective, constrained=True), mode, **timing)
-    # each plant alone: its free optimum where that is feasible, else the bounded one where that is
-    # (else the free one again, reported infeasible), whatever the rest of the sweep needs
+    # each plant alone: its free optimum where that is feasible, else the bounded one where that is,
+    # else the free one in mode "t1" (T fixed) and in mode "T" (nothing feasible within max_T or the
+    # search's bracket) the quickest feasible move, as the closed form gives
     bounded_feasible = np.asarray(motor_peaks(axis, bounded, dwell).feasible(axis), dtype=bool)
     keep = bounded_feasible & ~free_feasible
-    duration = np.where(keep, bounded.duration, free.duration)
-    ramp = None if bounded.t1 is None or free.t1 is None else np.where(keep, bounded.t1, free.t1)
-    return law.plan(distance, duration, ramp, ramp), free
+    if mode == "t1":
+        ramp = np.where(keep, np.asarray(bounded.t1), np.asarray(free.t1))
+        return law.plan(distance, free.duration, ramp, ramp), free
+    rho = None if free.t1 is None else np.asarray(free.t1) / np.asarray(free.duration)
+    times = np.asarray(free.duration)
+    if not np.all(bounded_feasible | free_feasible):
+        times = _feasible_duration(axis, law, distance, times, rho, dwell=dwell)
+    return _plan(law, distance, np.where(keep, bounded.duration, times), rho), free
+
+
+def _searched_ramp_moves(
+    objective: Objective, free: Move, free_feasible: np.ndarray, max_duration: Real | None
+) -> Move:
+    """Mode "both" on the search path: ``free`` where it is feasible; elsewhere, plant by plant,
+    the ramp fraction whose T(rho) costs least, T(rho) being the searched free optimum at rho (at
+    most max_T) grown until feasible (``_ramp_move_within_limits``)."""
+    law = objective.law
+    assert isinstance(law, ThreePhaseLaw)
+    shape = free_feasible.shape
+    duration, t1 = np.array(free.duration, dtype=float), np.array(free.t1, dtype=float)
+    lengths, dwells = np.broadcast_to(objective.distance, shape), np.broadcast_to(objective.dwell, shape)
+    bounds = np.broadcast_to(np.inf if max_duration is None else max_duration, shape)
+    for i in np.ndindex(shape):
+        if free_feasible[i]:
+            continue
+        axis, length, bound = _take(objective.axis, i), float(lengths[i]), float(bounds[i])
+        plant = replace(objective, axis=axis, distance=length, dwell=float(dwells[i]))
+
+        def free_duration(rho: Real, plant: Objective = plant, bound: float = bound) -> FloatArray:
+            """The searched least-energy T at ``t1 = t3 = rho T``, s (at most ``bound``)."""
+            along = replace(plant, distance=np.full(np.shape(rho), plant.distance))
+            found = searched_timing(along, "T", t1_ratio=rho, duration=None, max_duration=bound)
+            return np.asarray(found.duration)
+
+        def energy(move: Move, plant: Objective = plant) -> FloatArray:
+            return np.asarray(
+                plant(np.asarray(move.duration), np.asarray(move.t1) / np.asarray(move.duration))
+            )
+
+        move = _ramp_move_within_limits(axis, law, length, free_duration, energy, bound, plant.dwell)
+        if move is not None:
+            duration[i], t1[i] = float(move.duration), float(np.asarray(move.t1))
+    return law.plan(free.distance, duration, t1, t1)
 
 
 def _unconstrained(
@@ -460,19 +502,15 @@ def _margin(
     duration: Real,
     r1: Real | None,
     r3: Real | None,
+    dwell: Real = 0.0,
 ) -> FloatArray:
-    """``max(speed / max_speed, torque / max_torque) - 1``: > 0 where infeasible."""
+    """``max(speed / max_speed, torque / max_torque, rms / rated_torque) - 1`` of the round trip
+    with ``dwell`` s after each move (:meth:`Peaks.margins`): > 0 where infeasible."""
     if law.has_ramp_times:
         move = law.plan(distance, duration, np.asarray(r1) * duration, np.asarray(r3) * duration)
     else:
         move = law.plan(distance, duration)
-    peaks = motor_peaks(axis, move)
-    margin = np.full(np.shape(peaks.torque), -np.inf)
-    if axis.max_speed is not None:
-        margin = np.maximum(margin, peaks.speed / np.asarray(axis.max_speed) - 1.0)
-    if axis.max_torque is not None:
-        margin = np.maximum(margin, peaks.torque / np.asarray(axis.max_torque) - 1.0)
-    return margin
+    return motor_peaks(axis, move, dwell).margins(axis)
 
 
 def _constrained(
@@ -511,12 +549,13 @@ def _feasible_duration(
     duration: Real,
     rho1: Real | None,
     rho3: Real | None = None,
+    dwell: Real = 0.0,
 ) -> FloatArray:
     """Smallest feasible T >= ``duration`` at fixed ramp fractions: peaks fall as T grows."""
     rho3 = rho1 if rho3 is None else rho3
 
     def margin(t: FloatArray) -> FloatArray:
-        return _margin(axis, law, distance, t, rho1, rho3)
+        return _margin(axis, law, distance, t, rho1, rho3, dwell)
 
     lo = np.asarray(duration, dtype=float)
     needs = margin(lo) > 0.0
@@ -548,39 +587,84 @@ def _feasible_ramp_move(
     rho_best = _rho(best)
     if _margin(axis, law, distance, best.duration, rho_best, rho_best) <= 0.0:
         return best
-    grid = np.linspace(1.0 / _RHO_GRID, 0.5, _RHO_GRID)
     if mode == "t1":
         duration = float(best.duration)
-        return _nearest_feasible_ramp(axis, coefficients, law, float(distance), duration, rho_best, grid)
+        return _nearest_feasible_ramp(axis, coefficients, law, float(distance), duration, rho_best)
 
     bound = np.inf if max_duration is None else float(max_duration)
+    move = _ramp_move_within_limits(
+        axis,
+        law,
+        distance,
+        lambda rho: optimal_duration(coefficients, law, distance, rho),
+        lambda move: np.asarray(move_energy(coefficients, move)),
+        bound,
+    )
+    return best if move is None else move
+
+
+def _ramp_move_within_limits(
+    axis: AxisModel,
+    law: ThreePhaseLaw,
+    distance: Real,
+    free_duration: Callable[[Real], FloatArray],
+    energy: Callable[[Move], FloatArray],
+    bound: float,
+    dwell: Real = 0.0,
+) -> Move | None:
+    """One plant, T and t1 = t3 = rho T free under its limits and ``T <= bound`` (s): the rho of
+    least ``energy`` (J) at T(rho), the least-energy T at rho, ``free_duration(rho)`` (at most the
+    bound), grown until feasible (E(T) rises past its minimum, peaks fall as T grows).  Where no
+    move within the bound is feasible, the quickest feasible one (``_quickest_ramp_move``, which
+    the caller reports infeasible); None where no T is feasible."""
 
     def timing(rho: Real) -> FloatArray:
-        """T(rho): the energy-optimal T for each rho (at most the bound), grown until feasible."""
-        shortest = np.minimum(optimal_duration(coefficients, law, distance, rho), bound)
-        return _feasible_duration(axis, law, distance, shortest, rho)
+        shortest = np.minimum(free_duration(rho), bound)
+        return _feasible_duration(axis, law, distance, shortest, rho, dwell=dwell)
 
-    def energy(rho: Real) -> FloatArray:
-        """E(T(rho), rho), J; inf where the feasible T exceeds the bound."""
+    def cost(rho: Real) -> FloatArray:
+        """E(T(rho), rho), J; inf where T(rho) breaks a limit or exceeds the bound."""
         duration = timing(rho)
-        energies = np.asarray(move_energy(coefficients, _plan(law, distance, duration, rho)))
-        return np.where(duration > bound * (1.0 + _BOUND_SLACK), np.inf, energies)
+        energies = energy(_plan(law, distance, duration, rho))
+        breaks = _margin(axis, law, distance, duration, rho, rho, dwell) > 0.0
+        return np.where(breaks | (duration > bound * (1.0 + _BOUND_SLACK)), np.inf, energies)
 
+    energies = cost(_RHO_GRID)  # the whole grid in one vectorised pass
+    if np.any(np.isfinite(energies)):
+        rho = _best_ramp(cost, energies)
+        move = _plan(law, distance, timing(rho), rho)
+    elif np.isfinite(bound):  # nothing feasible within max_T: the quickest feasible move
+        move = _quickest_ramp_move(axis, law, distance, bound, dwell)
+    else:
+        return None
+    return move if _margin(axis, law, distance, move.duration, _rho(move), _rho(move), dwell) <= 0.0 else None
+
+
+def _quickest_ramp_move(
+    axis: AxisModel, law: ThreePhaseLaw, distance: Real, start: float, dwell: Real = 0.0
+) -> Move:
+    """One plant: the symmetric move (t1 = t3) of least T >= ``start`` that keeps the limits, with
+    ``dwell`` s after each move; at ``start`` where no T does (the caller reports it infeasible)."""
+
+    def timing(rho: Real) -> FloatArray:
+        return _feasible_duration(axis, law, distance, start, rho, dwell=dwell)
+
+    rho = _best_ramp(timing, timing(_RHO_GRID))
+    return _plan(law, distance, timing(rho), rho)
+
+
+def _best_ramp(objective: Callable[[Real], FloatArray], values: FloatArray) -> float:
+    """The ramp fraction that minimises ``objective``: the best of ``_RHO_GRID`` (``values`` there),
+    refined by bounded Brent between its neighbours (kept only where it improves on it)."""
     from scipy import optimize as scipy_optimize  # only here: FMU hosts need numpy alone
 
-    objective: Callable[[Real], FloatArray] = energy
-    energies = energy(grid)  # the whole grid in one vectorised pass
-    if not np.any(np.isfinite(energies)):  # nothing feasible within max_T: the quickest feasible move
-        objective, energies = timing, timing(grid)
-    k = int(np.argmin(energies))
-    bounds = (grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)])
+    k = int(np.argmin(values))
+    bounds = (_RHO_GRID[max(k - 1, 0)], _RHO_GRID[min(k + 1, _RHO_GRID.size - 1)])
     with np.errstate(invalid="ignore"):  # the energy is inf past max_T: Brent's steps may meet it
         refined = scipy_optimize.minimize_scalar(
             lambda r: float(objective(r)), bounds=bounds, method="bounded", options={"xatol": 1e-10}
         )
-    rho = float(refined.x) if refined.fun <= energies[k] else float(grid[k])
-    move = _plan(law, distance, timing(rho), rho)
-    return move if _margin(axis, law, distance, move.duration, rho, rho) <= 0.0 else best
+    return float(refined.x) if refined.fun <= values[k] else float(_RHO_GRID[k])
 
 
 def _nearest_feasible_ramp(
@@ -590,9 +674,10 @@ def _nearest_feasible_ramp(
     distance: float,
     duration: float,
     rho_best: float,
-    grid: FloatArray,
 ) -> Move:
-    """Fixed T: E is unimodal in rho, so the best feasible rho is a boundary next to ``rho_best``."""
+    """Fixed T: E is unimodal in rho, so the best feasible rho is a boundary next to ``rho_best``
+    (located on ``_RHO_GRID``, then bisected)."""
+    grid = _RHO_GRID
 
     def margin(rho: FloatArray) -> FloatArray:
         return _margin(axis, law, distance, duration, rho, rho)
