@@ -9,7 +9,7 @@ import pytest
 from conftest import PLANTS
 from servo_energy.coefficients import move_coefficients, round_trip
 from servo_energy.cycle import CycleSettings, plan_cycle
-from servo_energy.drive.components import LossyTransmission
+from servo_energy.drive.components import CascadeDrive, DcBus, LossyTransmission
 from servo_energy.drive.drivetrain import Drivetrain, DrivetrainParameters
 from servo_energy.drive.parameters import Parameter, record_values
 from servo_energy.energy import move_energy
@@ -158,6 +158,59 @@ def test_the_gravity_torque_is_the_potentials_difference_quotient(gravity: float
     for theta in (0.0, 3.0):
         holding = ratio * (gravity + unbalance * math.cos(ratio * theta + angle))
         assert transmission.gravity_torque(theta, theta) == pytest.approx(holding, rel=1e-15, abs=0.0)
+
+
+@pytest.mark.parametrize("step", [1e-5, 3e-4, 1e-3, 7e-3, 0.1])
+@pytest.mark.parametrize("voltage", [300.0, 540.0, 600.0, 673.0])
+@pytest.mark.parametrize("load", [-60e3, -20e3, -2e3, 0.0, 2e3, 20e3])
+def test_a_bus_step_solves_its_midpoint_equation(step: float, voltage: float, load: float) -> None:
+    """``DcBus.step`` from V0 over h with the inverters drawing P: ``C (V1 - V0) / h = i_rect(Vm)
+    - P / Vm - g Vm`` at ``Vm = (V0 + V1) / 2``, to rounding, with ``0 <= g <= 1 / R_ch``; the
+    chopper holds ``V1 = V_on`` unless it is saturated (then ``V1 > V_on``), and is open below it;
+    the grid gives ``V_s i_rect(Vm)``, the chopper burns ``g Vm^2``.  Steps from 10 us to 0.1 s
+    (C / h from 200 S down to 0.02 S, where the rectifier's 2 S steers Newton), motoring and
+    regenerating beyond the chopper's 22.6 kW."""
+    bus = DcBus(
+        capacitance=2e-3,
+        supply_voltage=540.0,
+        supply_resistance=0.5,
+        chopper_on=673.0,
+        chopper_resistance=20.0,
+    )
+    v1, vm, grid, chopper = bus.step(step, load, voltage)
+    assert vm == pytest.approx(0.5 * (voltage + v1), rel=1e-15)
+    conductance = chopper / (vm * vm)
+    assert 0.0 <= conductance <= (1.0 + 1e-12) / bus.chopper_resistance
+    assert grid == pytest.approx(bus.supply_voltage * bus.rectifier_current(vm), rel=1e-12, abs=0.0)
+    terms = (bus.capacitance / step * (v1 - voltage), bus.rectifier_current(vm), load / vm, conductance * vm)
+    residual = terms[0] - terms[1] + terms[2] + terms[3]
+    assert abs(residual) <= 1e-9 * (sum(abs(term) for term in terms) + 1.0)
+    if conductance == 0.0:
+        assert v1 <= bus.chopper_on * (1.0 + 1e-12)
+    elif conductance < (1.0 - 1e-12) / bus.chopper_resistance:
+        assert v1 == bus.chopper_on
+    else:
+        assert v1 >= bus.chopper_on
+
+
+GAINS = {"position_gain": 50.0, "speed_bandwidth": 300.0, "current_bandwidth": 3e3, "position_window": 1e-4}
+LIMITS = {"current_limit": 10.0, "max_speed": 300.0}
+
+
+@pytest.mark.parametrize("field", [*GAINS, *LIMITS])
+@pytest.mark.parametrize("value", [0.0, -1.0, math.nan, math.inf])
+def test_a_cascade_drive_refuses_a_gain_or_a_limit_by_name(field: str, value: float) -> None:
+    """Its gains and window must be finite and > 0, its current and speed limits > 0 (inf: none):
+    a bad one is refused naming ``drive.<field>`` and its value (on its own, not only behind the
+    parameter table's rules)."""
+    good = GAINS | LIMITS
+    assert CascadeDrive(**good).current_limit == 10.0
+    if field in LIMITS and value == math.inf:
+        assert getattr(CascadeDrive(**(good | {field: value})), field) == math.inf
+        return
+    with pytest.raises(InputError) as refused:
+        CascadeDrive(**(good | {field: value}))
+    assert str(refused.value).startswith(f"drive.{field} = {value:g}")
 
 
 def test_in_position_the_drive_does_not_hunt() -> None:
