@@ -205,6 +205,7 @@ def test_a_cascade_drive_refuses_a_gain_or_a_limit_by_name(field: str, value: fl
     parameter table's rules)."""
     good = GAINS | LIMITS
     assert CascadeDrive(**good).current_limit == 10.0
+    assert getattr(CascadeDrive(**(good | {field: 0.5})), field) == 0.5  # small is not zero
     if field in LIMITS and value == math.inf:
         assert getattr(CascadeDrive(**(good | {field: value})), field) == math.inf
         return
