@@ -458,6 +458,65 @@ def test_a_binding_torque_limit_in_mode_both_against_a_fine_grid_of_ramps(limit:
     assert grid * (1.0 - 1e-6) <= float(found.energy_round_trip) <= grid * (1.0 + 1e-9)
 
 
+@pytest.mark.parametrize("slack", [1.002, 1.005, 1.01, 1.03])
+def test_a_binding_torque_limit_and_a_max_T_in_mode_both_against_a_fine_grid_of_ramps(slack: float) -> None:
+    """A 3 N m limit (below the free optimum's 3.44 N m) and max_T a little above the quickest
+    move that keeps it, 1.562 s (the bound binds up to 1.019 times it, where the limited optimum
+    lies): for each of 4901 ramp fractions the best T within the bound is
+    ``best_feasible_durations`` cut at max_T, where that keeps the limit.  The optimiser keeps both,
+    is at least as good as the best of them (1e-9) and within 1e-4 of it (the feasible ramps' edge
+    is steep: the grid's spacing costs up to 6e-6), at the bound (1e-6) where that binds."""
+    axis = _limited(max_torque=3.0)
+    law, distance, coefficients = get_law("trapezoidal"), 0.25, round_trip(axis)
+    rho = np.linspace(0.01, 0.5, 4901)
+    ones = np.ones_like(rho)
+    quickest = shortest_within_torque(axis, law, distance, rho, rho, 0.1 * ones, 10.0 * ones)
+    bound = slack * float(np.min(quickest))
+    duration = np.minimum(best_feasible_durations(axis, law, distance, rho, rho), bound)
+    moves = law.plan(distance, duration, rho * duration, rho * duration)
+    keeps = np.asarray(motor_peaks(axis, moves).torque) <= 3.0 * (1.0 + 1e-12)
+    grid = float(np.min(np.asarray(move_energy(coefficients, moves))[keeps]))
+    found = optimize(axis, law, distance, "both", max_duration=bound)
+    assert bool(found.feasible) and float(found.move.duration) <= bound * (1.0 + 1e-12)
+    assert float(found.move.duration) >= bound * (1.0 - 1e-6) or slack > 1.019
+    assert grid * (1.0 - 1e-4) <= float(found.energy_round_trip) <= grid * (1.0 + 1e-9)
+
+
+@pytest.mark.parametrize("axis", [AXIS, LOSSY], ids=["closed form", "search"])
+def test_a_limit_no_T_can_meet_under_a_max_T_gives_the_free_move_within_it(axis: AxisModel) -> None:
+    """A torque limit of 1.9 N m, below the friction's 2.02 N m (no move keeps it, at any T): in mode
+    both under max_T = 1 s the move is the free one within the bound, reported infeasible."""
+    law = get_law("trapezoidal")
+    unreachable = replace(axis, max_torque=1.9)
+    found = optimize(unreachable, law, 0.25, "both", max_duration=1.0)
+    free = optimize(unreachable, law, 0.25, "both", max_duration=1.0, constrained=False)
+    assert not bool(found.feasible)
+    assert float(found.move.duration) == float(free.move.duration)
+    assert float(found.move.t1) == float(free.move.t1)
+
+
+def test_words_read_at_run_time_take_the_same_search_path() -> None:
+    """On the search path (eta = 0.9) under a binding torque limit, ``--vary both`` and ``--vary t1``
+    read as strings of their own give the literal's move to the bit; mode t1 keeps its T and is at
+    least as good as the best feasible of 2000 ramp fractions at that T."""
+    law = get_law("trapezoidal")
+    free = optimize(LOSSY, law, 0.25, "t1", duration=1.3)
+    limited = replace(LOSSY, max_torque=0.97 * float(motor_peaks(LOSSY, free.move).torque))
+    for mode, timing in (("both", {}), ("t1", {"duration": 1.3})):
+        literal = optimize(limited, law, 0.25, mode, **timing)  # type: ignore[arg-type]
+        read = optimize(limited, law, 0.25, fresh(mode), **timing)  # type: ignore[arg-type]
+        assert bool(literal.constraint_active) and bool(literal.feasible)
+        assert float(read.move.duration) == float(literal.move.duration)
+        assert float(read.move.t1) == float(literal.move.t1)
+    fixed = optimize(limited, law, 0.25, "t1", duration=1.3)
+    assert float(fixed.move.duration) == 1.3
+    rho = np.linspace(0.01, 0.5, 2000)
+    moves = law.plan(0.25, 1.3, rho * 1.3, rho * 1.3)
+    keeps = np.asarray(motor_peaks(limited, moves).torque) <= float(limited.max_torque)
+    grid = float(np.min(np.asarray(report(limited, moves).energy_round_trip)[keeps]))
+    assert float(fixed.energy_round_trip) <= grid * (1.0 + 1e-9)
+
+
 @pytest.mark.parametrize(("mode", "timing"), [("T", {"t1_ratio": 1 / 3}), ("both", {})])
 def test_words_read_at_run_time_take_the_closed_form(mode: str, timing: dict[str, float]) -> None:
     """``--vary both --regeneration net`` are strings of their own: without limits the optimum is

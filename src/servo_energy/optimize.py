@@ -212,10 +212,8 @@ def _searched(
         ramp = np.where(keep, np.asarray(bounded.t1), np.asarray(free.t1))
         return law.plan(distance, free.duration, ramp, ramp), free
     rho = None if free.t1 is None else np.asarray(free.t1) / np.asarray(free.duration)
-    times = np.asarray(free.duration)
-    if not np.all(bounded_feasible | free_feasible):
-        times = _feasible_duration(axis, law, distance, times, rho, dwell=dwell)
-    return _plan(law, distance, np.where(keep, bounded.duration, times), rho), free
+    quickest = _feasible_duration(axis, law, distance, free.duration, rho, dwell=dwell)
+    return _plan(law, distance, np.where(keep, bounded.duration, quickest), rho), free
 
 
 def _searched_ramp_moves(
@@ -675,8 +673,9 @@ def _nearest_feasible_ramp(
     duration: float,
     rho_best: float,
 ) -> Move:
-    """Fixed T: E is unimodal in rho, so the best feasible rho is a boundary next to ``rho_best``
-    (located on ``_RHO_GRID``, then bisected)."""
+    """Fixed T, ``rho_best`` infeasible: E is unimodal in rho, so the best feasible rho is the
+    limit's boundary on one side of ``rho_best`` or the other, bisected between ``rho_best`` and
+    the feasible point of ``_RHO_GRID`` nearest it on that side."""
     grid = _RHO_GRID
 
     def margin(rho: FloatArray) -> FloatArray:
@@ -684,18 +683,12 @@ def _nearest_feasible_ramp(
 
     margins = margin(grid)
     candidates = []
-    for side in (grid < rho_best, grid > rho_best):
-        feasible = side & (margins <= 0.0)
-        if not np.any(feasible):
-            continue
-        index = np.flatnonzero(feasible)
-        inner = index[-1] if side[0] else index[0]  # the feasible grid point nearest rho_best
-        outer = grid[inner + 1] if side[0] else grid[inner - 1] if inner > 0 else rho_best
-        outer = min(outer, rho_best) if side[0] else max(outer, rho_best)
-        rho = float(
-            bisect(margin, np.array(outer), np.array(grid[inner]), iterations=60, non_positive_side=True)
-        )
-        candidates.append(_plan(law, distance, duration, rho))
+    for nearest, side in ((-1, grid < rho_best), (0, grid > rho_best)):
+        feasible = np.flatnonzero(side & (margins <= 0.0))
+        if feasible.size:
+            inner = np.array(grid[feasible[nearest]])
+            rho = float(bisect(margin, np.array(rho_best), inner, iterations=60, non_positive_side=True))
+            candidates.append(_plan(law, distance, duration, rho))
     if not candidates:
         return _plan(law, distance, duration, rho_best)
     return min(candidates, key=lambda move: float(move_energy(coefficients, move)))
