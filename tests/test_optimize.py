@@ -465,7 +465,7 @@ def test_a_binding_torque_limit_and_a_max_T_in_mode_both_against_a_fine_grid_of_
     lies): for each of 4901 ramp fractions the best T within the bound is
     ``best_feasible_durations`` cut at max_T, where that keeps the limit.  The optimiser keeps both,
     is at least as good as the best of them (1e-9) and within 1e-4 of it (the feasible ramps' edge
-    is steep: the grid's spacing costs up to 6e-6), at the bound (1e-6) where that binds."""
+    is steep: the grid's spacing costs up to 6e-6), at the bound (1e-6) where that binds, and says so."""
     axis = _limited(max_torque=3.0)
     law, distance, coefficients = get_law("trapezoidal"), 0.25, round_trip(axis)
     rho = np.linspace(0.01, 0.5, 4901)
@@ -478,6 +478,7 @@ def test_a_binding_torque_limit_and_a_max_T_in_mode_both_against_a_fine_grid_of_
     grid = float(np.min(np.asarray(move_energy(coefficients, moves))[keeps]))
     found = optimize(axis, law, distance, "both", max_duration=bound)
     assert bool(found.feasible) and float(found.move.duration) <= bound * (1.0 + 1e-12)
+    assert bool(found.duration_bound_active) == (slack < 1.019)
     assert float(found.move.duration) >= bound * (1.0 - 1e-6) or slack > 1.019
     assert grid * (1.0 - 1e-4) <= float(found.energy_round_trip) <= grid * (1.0 + 1e-9)
 

@@ -48,6 +48,7 @@ MODES: tuple[Mode, ...] = ("T", "t1", "both", "asymmetric")
 _RHO_MIN = 1e-9  # smallest ramp fraction t1/T searched
 _RHO_GRID = np.linspace(1.0 / 48, 0.5, 48)  # ramp fractions scanned to locate a constraint boundary
 _BOUND_SLACK = 1e-12  # relative: a T this close above max_T meets it
+_BOUND_DECIDES = 1e-6  # relative: a T this close below max_T was set by it (searches stop ~1e-9 short)
 
 
 @dataclass(frozen=True)
@@ -149,7 +150,7 @@ def optimize(
         energy, one_way = found.energy_round_trip, found.energy_one_way
     bound = np.zeros(move.shape, dtype=bool)
     if max_duration is not None:
-        bound = np.asarray(move.duration) >= max_duration * (1.0 - 1e-9)
+        bound = np.asarray(move.duration) >= max_duration * (1.0 - _BOUND_DECIDES)
     return Optimum(
         mode=mode,
         move=move,
