@@ -486,14 +486,15 @@ def test_a_binding_torque_limit_and_a_max_T_in_mode_both_against_a_fine_grid_of_
 @pytest.mark.parametrize("axis", [AXIS, LOSSY], ids=["closed form", "search"])
 def test_a_limit_no_T_can_meet_under_a_max_T_gives_the_free_move_within_it(axis: AxisModel) -> None:
     """A torque limit of 1.9 N m, below the friction's 2.02 N m (no move keeps it, at any T): in mode
-    both under max_T = 1 s the move is the free one within the bound, reported infeasible."""
+    both under max_T = 1 s or 10 s the move is the free one within the bound, reported infeasible."""
     law = get_law("trapezoidal")
     unreachable = replace(axis, max_torque=1.9)
-    found = optimize(unreachable, law, 0.25, "both", max_duration=1.0)
-    free = optimize(unreachable, law, 0.25, "both", max_duration=1.0, constrained=False)
-    assert not bool(found.feasible)
-    assert float(found.move.duration) == float(free.move.duration)
-    assert float(found.move.t1) == float(free.move.t1)
+    for bound in (1.0, 10.0):  # 10 s: slow enough that the quickest move's peak is within 2x
+        found = optimize(unreachable, law, 0.25, "both", max_duration=bound)
+        free = optimize(unreachable, law, 0.25, "both", max_duration=bound, constrained=False)
+        assert not bool(found.feasible)
+        assert float(found.move.duration) == float(free.move.duration)
+        assert float(found.move.t1) == float(free.move.t1)
 
 
 def test_words_read_at_run_time_take_the_same_search_path() -> None:
