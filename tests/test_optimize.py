@@ -13,7 +13,7 @@ from conftest import axes, fresh, log_uniform, quickest_within_torque, shortest_
 from servo_energy.coefficients import round_trip
 from servo_energy.energy import motor_peaks, move_energy, report
 from servo_energy.errors import InputError, ProfileError
-from servo_energy.laws import PROFILES, get_law
+from servo_energy.laws import PROFILES, Move, get_law
 from servo_energy.optimize import optimize
 from servo_energy.plant import AxisModel
 from servo_energy.regeneration import Policy
@@ -133,6 +133,11 @@ def test_vectorised_optimisation_equals_one_at_a_time() -> None:
                     ramps = np.broadcast_to(many.move.t1, many.move.shape)
                     assert ramps[k] == pytest.approx(float(one.move.t1), rel=1e-10)
                 assert many.energy_round_trip[k] == pytest.approx(float(one.energy_round_trip), rel=1e-12)
+
+
+def _torque_limited(axis: AxisModel, move: Move, fraction: float) -> AxisModel:
+    """``axis`` with its ``max_torque`` at ``fraction`` of ``move``'s peak motor torque, N m."""
+    return replace(axis, max_torque=fraction * float(motor_peaks(axis, move).torque))
 
 
 def _limited(max_speed=None, max_torque=None, gravity=0.0) -> AxisModel:  # type: ignore[no-untyped-def]
@@ -300,8 +305,7 @@ def test_a_torque_limit_moves_a_searched_optimum_to_the_quickest_move_that_keeps
     that keeps the torque (bisection on the peak); the unconstrained optimum stays the free one."""
     law = get_law("trapezoidal")
     free = optimize(LOSSY, law, 0.25, "T", t1_ratio=1 / 3)
-    limit = 0.9 * float(motor_peaks(LOSSY, free.move).torque)
-    limited = replace(LOSSY, max_torque=limit)
+    limited = _torque_limited(LOSSY, free.move, 0.9)
     found = optimize(limited, law, 0.25, "T", t1_ratio=1 / 3)
     quickest = quickest_within_torque(limited, 0.25, np.array([1 / 3]))[0]
     assert float(found.move.duration) == pytest.approx(quickest, rel=1e-6)
@@ -317,7 +321,7 @@ def test_a_binding_torque_limit_on_a_lossy_axis_in_mode_both_against_a_grid_of_m
     good as the best of them (1e-9), within 1e-6 of it, feasible, the limit active."""
     law = get_law("trapezoidal")
     free = optimize(LOSSY, law, 0.25, "both")
-    limited = replace(LOSSY, max_torque=0.9 * float(motor_peaks(LOSSY, free.move).torque))
+    limited = _torque_limited(LOSSY, free.move, 0.9)
     rho = np.linspace(0.05, 0.5, 451)[:, None]
     ones = np.ones_like(rho)
     shortest = shortest_within_torque(limited, law, 0.25, rho, rho, 0.3 * ones, 10.0 * ones)
@@ -337,7 +341,7 @@ def test_an_unmet_max_T_on_a_lossy_axis_gives_the_quickest_move_that_keeps_the_l
     1/2, no slower than the best of 41 ramps, within 1e-6)."""
     law = get_law("trapezoidal")
     free = optimize(LOSSY, law, 0.25, "T", t1_ratio=1 / 3)
-    limited = replace(LOSSY, max_torque=0.9 * float(motor_peaks(LOSSY, free.move).torque))
+    limited = _torque_limited(LOSSY, free.move, 0.9)
     at_third = quickest_within_torque(limited, 0.25, np.array([1 / 3]))[0]
     for bound in (0.5 * at_third, 0.95 * at_third):
         unmet = optimize(limited, law, 0.25, "T", t1_ratio=1 / 3, max_duration=bound)
@@ -503,7 +507,7 @@ def test_words_read_at_run_time_take_the_same_search_path() -> None:
     least as good as the best feasible of 2000 ramp fractions at that T."""
     law = get_law("trapezoidal")
     free = optimize(LOSSY, law, 0.25, "t1", duration=1.3)
-    limited = replace(LOSSY, max_torque=0.97 * float(motor_peaks(LOSSY, free.move).torque))
+    limited = _torque_limited(LOSSY, free.move, 0.97)
     for mode, timing in (("both", {}), ("t1", {"duration": 1.3})):
         literal = optimize(limited, law, 0.25, mode, **timing)  # type: ignore[arg-type]
         read = optimize(limited, law, 0.25, fresh(mode), **timing)  # type: ignore[arg-type]
@@ -555,8 +559,7 @@ def test_the_searched_optimum_in_every_mode_and_unconstrained_on_request() -> No
     assert float(both.energy_round_trip) <= float(at_third.energy_round_trip) * (1.0 + 1e-9)
     fixed = optimize(LOSSY, law, 0.25, "t1", duration=float(at_third.move.duration))
     assert float(fixed.energy_round_trip) <= float(at_third.energy_round_trip) * (1.0 + 1e-9)
-    limit = 0.9 * float(motor_peaks(LOSSY, at_third.move).torque)
-    limited = replace(LOSSY, max_torque=limit)
+    limited = _torque_limited(LOSSY, at_third.move, 0.9)
     ignored = optimize(limited, law, 0.25, "T", t1_ratio=1 / 3, constrained=False)
     assert float(ignored.move.duration) == float(at_third.move.duration)
     assert not bool(ignored.feasible) and not bool(ignored.constraint_active)
