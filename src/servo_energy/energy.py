@@ -92,7 +92,8 @@ def peak_times(axis: AxisModel, move: Move, shape: tuple[int, ...]) -> FloatArra
 def holding_energy(axis: AxisModel, dwell: Real) -> Real:
     """Both dwells of a lossless round trip holding the load: ``2 dwell R (Kr G / Kt)^2``, J."""
     current = axis.ratio * axis.gravity_force / axis.torque_constant
-    return 2.0 * np.asarray(dwell) * axis.resistance * current**2
+    dwells: FloatArray = np.asarray(dwell, dtype=float)
+    return 2.0 * dwells * axis.resistance * current**2
 
 
 def rms_torque(axis: AxisModel, move: Move, dwell: Real = 0.0) -> FloatArray:

@@ -39,7 +39,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ._types import FloatArray
+from ._types import BoolArray, FloatArray
 from .coefficients import round_trip
 from .errors import ScenarioError
 from .laws import PROFILES, Move, get_law, has_ramp_times
@@ -194,7 +194,7 @@ class MachineCycle:
         result: FloatArray = np.maximum(worst, 0.0)
         return result
 
-    def feasible(self, schedule: Schedule) -> np.ndarray:
+    def feasible(self, schedule: Schedule) -> BoolArray:
         """Schedules that keep every window, precedence and order (within 1e-9 s)."""
         return self.violation(schedule) <= _TOLERANCE
 

@@ -25,7 +25,7 @@ from typing import Literal
 
 import numpy as np
 
-from ._types import Real
+from ._types import FloatArray, Real
 from .names import LINEAR_KINDS
 
 __all__ = [
@@ -227,9 +227,10 @@ class AxisModel:
 
     def gravity(self, q: Real) -> Real:
         """``G(q) = m g sin(incline) + m r g cos(q + angle)``: gravity resisting +q at ``q``, N or N m."""
+        angle: FloatArray = np.asarray(q, dtype=float) + self.unbalance_angle
         if not self.unbalanced:
-            return self.gravity_force + 0.0 * np.asarray(q)
-        return self.gravity_force + self.unbalance_torque * np.cos(np.asarray(q) + self.unbalance_angle)
+            return self.gravity_force + 0.0 * angle
+        return self.gravity_force + self.unbalance_torque * np.cos(angle)
 
     @property
     def equivalent_inertia(self) -> Real:

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from ._types import FloatArray
+from ._types import BoolArray, FloatArray
 from .bus_cycle import AxisTimeline, BusCycle, PlacedMove, bus_cycle, bus_power, placed_moves
 from .energy import Peaks, motor_peaks
 from .errors import InputError
@@ -205,7 +205,7 @@ def fitted(cycle: MachineCycle, shortest: FloatArray, durations: FloatArray) -> 
     return result
 
 
-def place(cycle: MachineCycle, durations: FloatArray, fractions: FloatArray) -> tuple[FloatArray, FloatArray]:
+def place(cycle: MachineCycle, durations: FloatArray, fractions: FloatArray) -> tuple[FloatArray, BoolArray]:
     """Starts of the schedules given by ``fractions`` (..., moves) at ``durations``, and which fit.
 
     Forward: the earliest start of move j given the starts before it; backward: its latest

@@ -18,7 +18,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .._types import FloatArray, Real
+from .._types import BoolArray, FloatArray, Real
 from ..errors import InputError, ProfileError
 
 __all__ = ["Kinematics", "MotionLaw", "Move"]
@@ -88,7 +88,7 @@ def _check_positive(name: str, value: Real, unit: str) -> None:
         raise InputError(name, _first(values, bad), f"must be a finite number > 0 {unit}")
 
 
-def _first(values: FloatArray, bad: FloatArray) -> float:
+def _first(values: FloatArray, bad: BoolArray) -> float:
     return float(values[bad].flat[0]) if values.ndim else float(values)
 
 
