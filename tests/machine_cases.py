@@ -38,3 +38,11 @@ def random_cycle(seed: int, capacitance: float, supply: str = "rectifier") -> tu
         if fits:
             return cycle, Schedule(starts, durations)
     raise AssertionError("no random schedule fits")
+
+
+def with_profile(cycle: MachineCycle, profile: str, axis: int | None = None) -> MachineCycle:
+    """``cycle`` with every move (of ``axis``, if given) planned by the law ``profile``."""
+    moves = tuple(
+        replace(move, profile=profile) if axis is None or move.axis == axis else move for move in cycle.moves
+    )
+    return replace(cycle, moves=moves)

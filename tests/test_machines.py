@@ -13,18 +13,22 @@ import json
 import math
 import subprocess
 import sys
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from machine_cases import CYCLE, random_cycle
+import servo_energy.bus_batch as bus_batch_module
+import servo_energy.bus_cycle as bus_cycle_module
+from machine_cases import CYCLE, random_cycle, with_profile
 from servo_energy.bus_batch import bus_cycles
 from servo_energy.bus_cycle import (
     AxisTimeline,
     PlacedMove,
     bus_cycle,
+    bus_power,
     chopper_free_capacity,
     evaluate,
     placed_moves,
@@ -159,16 +163,32 @@ def test_bus_closed_form_equals_a_fine_simulation(seed: int, capacitance: float)
 
 
 @pytest.mark.parametrize(
-    ("seed", "capacitance", "supply"),
-    [(1, 2e-4, "rectifier"), (3, 1e-3, "rectifier"), (7, 5.5e-4, "regenerative")],
+    ("seed", "capacitance", "supply", "profile"),
+    [
+        (1, 2e-4, "rectifier", "trapezoidal"),
+        (3, 1e-3, "rectifier", "trapezoidal"),
+        (7, 5.5e-4, "regenerative", "trapezoidal"),
+        (2, 3e-4, "rectifier", "cycloidal"),
+        (4, 2e-4, "rectifier", "poly4567"),
+        (5, 5.5e-4, "rectifier", "optimal"),
+    ],
 )
 def test_the_vectorised_closed_form_equals_it_schedule_by_schedule(
-    seed: int, capacitance: float, supply: str
+    seed: int, capacitance: float, supply: str, profile: str
 ) -> None:
-    """Many schedules at once (bus_batch): every energy, peak and axis figure as one by one."""
+    """Many schedules at once (bus_batch): every energy, peak and axis figure as one by one, for
+    the trapezoid's piecewise-quadratic power and the smooth laws' interpolants of high degree."""
     cycle, schedule = random_cycle(seed, capacitance, supply)
-    rng = np.random.default_rng(seed)
-    starts, fits = place(cycle, schedule.durations, rng.uniform(0.0, 1.0, (12, len(cycle.moves))))
+    assert_batch_equals_single(with_profile(cycle, profile), schedule, np.random.default_rng(seed), 12)
+
+
+def assert_batch_equals_single(
+    cycle: MachineCycle, schedule: Schedule, rng: np.random.Generator, count: int
+) -> None:
+    """``bus_cycles`` of ``count`` random placements of ``schedule``'s durations against
+    ``bus_cycle`` of each (rel 1e-10)."""
+    starts, fits = place(cycle, schedule.durations, rng.uniform(0.0, 1.0, (count, len(cycle.moves))))
+    assert np.count_nonzero(fits) >= 2
     batch = bus_cycles(cycle, starts[fits], schedule.durations)
     for row, starts_row in enumerate(starts[fits]):
         single = bus_cycle(cycle, Schedule(starts_row, schedule.durations))
@@ -179,6 +199,100 @@ def test_the_vectorised_closed_form_equals_it_schedule_by_schedule(
         for name in ("motor", "consumed", "dc", "rms_torque"):
             expected = [getattr(axis, name) for axis in single.axes]
             assert getattr(batch, name)[row] == pytest.approx(expected, rel=1e-10), name
+
+
+def spinning_unbalance(turned: float) -> tuple[MachineCycle, Schedule]:
+    """The gantry with X an unbalanced direct-drive rotary axis (the index table's motor and
+    fixture, 1:1) turning ``turned`` rad per move: gravity ``U cos q`` swings so often within one
+    segment that its degree-23 interpolant has not converged, and the bus closed form halves it."""
+    cycle, schedule = random_cycle(1, 2e-4)
+    table = load_plant(ROOT / "plants" / "index_table.toml")
+    plant = replace(
+        table,
+        transmission=replace(table.transmission, ratio=1.0, efficiency=1.0),
+        load=replace(table.load, mass_or_inertia=1e-3),
+    )
+    axes = (replace(cycle.machine.axes[0], plant=plant), *cycle.machine.axes[1:])
+    cycle = cycle.with_machine(replace(cycle.machine, axes=axes))
+    moves = tuple(
+        replace(move, distance=math.copysign(turned, move.distance)) if move.axis == 0 else move
+        for move in cycle.moves
+    )
+    return replace(cycle, moves=moves), schedule
+
+
+def very_viscous_optimal(viscous: float) -> tuple[MachineCycle, Schedule]:
+    """The gantry with Y's guide ``viscous`` N s/m and its moves on the optimal law: ``w T / 2``
+    in the hundreds, where evaluating its scaled exponentials leaves noise of about 1e-12 of
+    ``P`` on the segments at the move's ends."""
+    cycle, schedule = random_cycle(1, 2e-4)
+    axes = list(cycle.machine.axes)
+    friction = replace(axes[1].plant.friction, viscous=viscous)
+    axes[1] = replace(axes[1], plant=replace(axes[1].plant, friction=friction))
+    cycle = cycle.with_machine(replace(cycle.machine, axes=tuple(axes)))
+    return with_profile(cycle, "optimal", axis=1), schedule
+
+
+def cut_count(axes: list[AxisTimeline], period: float) -> int:
+    """The segments the bus closed form starts from: every axis's breakpoints, slivers merged."""
+    cuts = np.unique(np.clip([0.0, period, *(t for axis in axes for t in axis.breakpoints())], 0.0, period))
+    return int(np.count_nonzero(np.diff(cuts) > 1e-12 * period))
+
+
+def assert_equals_fine_simulation(cycle: MachineCycle, schedule: Schedule) -> None:
+    """The bus closed form's grid and chopper energy against the fine simulation (rel 1e-9)."""
+    exact = bus_cycle(cycle, schedule)
+    grid, chopper, _ = fine_simulation(timelines(cycle, schedule), cycle.period, cycle.machine.bus)
+    assert exact.grid == pytest.approx(grid, rel=1e-9, abs=0.0)
+    assert exact.chopper == pytest.approx(chopper, rel=1e-9, abs=1e-12 * grid)
+
+
+def test_a_segment_whose_interpolant_has_not_converged_is_halved() -> None:
+    """6000 rad per move: about 590 segments are halved, and the bus still equals the fine
+    simulation."""
+    cycle, schedule = spinning_unbalance(6000.0)
+    axes = timelines(cycle, schedule)
+    assert len(bus_power(axes, cycle.period).a) > cut_count(axes, cycle.period) + 100
+    assert_equals_fine_simulation(cycle, schedule)
+
+
+def test_the_last_halving_allowed_leaves_segments_and_interpolants_matched(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """With halvings still wanted when no more are allowed (here none), the interpolants returned are
+    those of the segments returned, and the bus still equals the fine simulation (the loop used to
+    halve the segments once more after their last interpolation: every piece on the wrong times)."""
+    monkeypatch.setattr(bus_cycle_module, "MAX_HALVINGS", 0)
+    monkeypatch.setattr(bus_batch_module, "MAX_HALVINGS", 0)
+    cycle, schedule = spinning_unbalance(6000.0)
+    power = bus_power(timelines(cycle, schedule), cycle.period)
+    assert len(power.a) == len(power.b) == len(power.coefficients)
+    assert_equals_fine_simulation(cycle, schedule)
+    assert_batch_equals_single(cycle, schedule, np.random.default_rng(6), 2)
+
+
+def test_halving_stops_at_the_rounding_noise_of_the_power() -> None:
+    """A segment whose coefficients stopped decaying is not halved: the very viscous optimal law
+    needs no halving (one halved at every step made 292 819 segments at the 24th, a hang), and
+    its bus equals the fine simulation."""
+    cycle, schedule = very_viscous_optimal(3.0e4)
+    axes = timelines(cycle, schedule)
+    assert len(bus_power(axes, cycle.period).a) == cut_count(axes, cycle.period)
+    assert_equals_fine_simulation(cycle, schedule)
+
+
+@pytest.mark.parametrize(
+    ("build", "argument"),
+    [(spinning_unbalance, 6000.0), (very_viscous_optimal, 3.0e4)],
+    ids=["halved", "noise"],
+)
+def test_the_vectorised_closed_form_halves_as_one_by_one(
+    build: Callable[[float], tuple[MachineCycle, Schedule]], argument: float
+) -> None:
+    """bus_batch on the two cases above: halving a segment where any schedule needs it, and not
+    at the noise, it equals bus_cycle schedule by schedule."""
+    cycle, schedule = build(argument)
+    assert_batch_equals_single(cycle, schedule, np.random.default_rng(6), 2)
 
 
 def test_regenerative_supply_equals_a_fine_simulation() -> None:

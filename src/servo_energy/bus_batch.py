@@ -6,8 +6,8 @@ Every step of the exact closed form then runs on arrays of (schedules, segments,
 
 - the cuts: each move's piece bounds and equal parts plus its start, sorted per schedule (the
   same count in every schedule; coinciding cuts leave empty segments, which integrate to 0);
-- a segment is halved in every schedule where its last Chebyshev coefficients exceed ``TAIL`` in
-  any one of them;
+- a segment is halved in every schedule where it is unconverged in any one of them
+  (:func:`servo_energy.bus_cycle.unconverged`);
 - the interpolants' real roots: companion-matrix eigenvalues, batched per degree;
 - the pieces of one sign, their energies from the batched antiderivative;
 - the capacitor's running sum over the pieces, clipped, vectorised across the schedules, cycle
@@ -31,13 +31,13 @@ from .bus_cycle import (
     _INTEGRAL,
     _TO_COEFFICIENTS,
     MAX_HALVINGS,
-    TAIL,
     AxisTimeline,
     PlacedMove,
     _move_breakpoints,
     inverter_dc_power,
     node_times,
     placed_moves,
+    unconverged,
 )
 from .machine_cycle import MachineCycle, Schedule
 from .piecewise import torque_along
@@ -83,15 +83,15 @@ def bus_cycles(cycle: MachineCycle, starts: FloatArray, durations: FloatArray) -
         columns.append(starts[:, k, None] + relative[None, :])
     cuts = np.sort(np.clip(np.concatenate(columns, axis=1), 0.0, period), axis=1)
     a, b = cuts[:, :-1], cuts[:, 1:]
-    for _ in range(MAX_HALVINGS + 1):
+    for halvings in range(MAX_HALVINGS + 1):
         values, axis_values = _values(cycle, placed, models, starts, a, b)
         coefficients = values @ _TO_COEFFICIENTS.T  # (schedules, segments, NODES)
         scale = np.maximum(np.max(np.abs(values), axis=(1, 2)), 1e-300)
-        tail = np.max(np.abs(coefficients[..., -3:]), axis=2) > TAIL * scale[:, None]
+        tail = unconverged(values, coefficients, scale[:, None])
         tail &= (b - a) > 1e-12 * period  # a sliver between coinciding cuts holds no energy
         halve = np.any(tail, axis=0)
-        if not np.any(halve):
-            break
+        if halvings == MAX_HALVINGS or not np.any(halve):
+            break  # the segments a, b are those the values were computed on
         middle = 0.5 * (a + b)[:, halve]
         a = np.sort(np.concatenate([a, middle], axis=1), axis=1)
         b = np.sort(np.concatenate([b, middle], axis=1), axis=1)
@@ -107,7 +107,11 @@ def bus_cycles(cycle: MachineCycle, starts: FloatArray, durations: FloatArray) -
         zero = np.zeros(count)
         load = np.sum(energies, axis=(1, 2))
         return BusBatch(drawn - returned, zero, load, zero, peak, zero, motor, consumed, dc, rms)
-    grid, chopper, stored, before = _scan(energies.reshape(count, -1), bus.storable_energy)
+    pieces = energies.reshape(count, -1)
+    held = np.any(pieces != 0.0, axis=0)  # the rest (padding, slivers) leave the capacitor as it is
+    grid, chopper, stored, before_held = _scan(pieces[:, held], bus.storable_energy)
+    before = np.zeros(pieces.shape)
+    before[:, held] = before_held
     shape = energies.shape
     supplied = (energies > 0.0) & (before.reshape(shape) < energies)
     burnt = (energies < 0.0) & (bus.storable_energy - before.reshape(shape) < -energies)
@@ -291,7 +295,7 @@ def _largest_where(
     c = coefficients[segment]
     lo = (edges[..., :-1] if start is None else start)[index]
     hi = edges[..., 1:][index]
-    derivative = np.concatenate([cheb.chebder(c, axis=1), np.zeros((len(c), 1))], axis=1)
+    derivative: FloatArray = np.concatenate([cheb.chebder(c, axis=1), np.zeros((len(c), 1))], axis=1)
     stationary = _real_roots(derivative[None], np.maximum(degrees[segment] - 1, 0)[None])[0]
     inside = (stationary > lo[:, None]) & (stationary < hi[:, None])
     candidates = np.concatenate([lo[:, None], hi[:, None], np.where(inside, stationary, lo[:, None])], axis=1)

@@ -17,7 +17,8 @@ one sign of ``F``, ``i`` and ``e``, :func:`~servo_energy.piecewise.piece_bounds`
 end, and ``MOVE_SUBDIVISIONS`` equal parts of it).  On each segment ``P`` is a Chebyshev
 interpolant on ``NODES`` first-kind nodes, halved until its last coefficients fall below
 ``TAIL`` of the largest power (exact for the polynomial laws; converged for the cycloid's
-trigonometric terms and the optimal law's ``sinh``).  Its real roots (companion-matrix
+trigonometric terms and the optimal law's ``sinh``) or to the rounding noise of ``P`` itself
+(:func:`unconverged`).  Its real roots (companion-matrix
 eigenvalues) cut it into pieces of one sign, integrated by the interpolant's antiderivative; the
 capacitor's level is a running sum over those pieces, clipped at empty and full, and the instants
 it empties or fills are roots of the antiderivative (safeguarded Newton).  The peak grid power is
@@ -62,6 +63,10 @@ TAIL = 1e-13
 MAX_HALVINGS = 24
 """Halvings of a segment at most (a 2^-24 part of it)."""
 
+NOISE = 1e-10
+"""Coefficients below this fraction of a segment's largest ``|P|`` that no longer decay are the
+rounding noise of evaluating ``P``: halving cannot lower them."""
+
 MOVE_SUBDIVISIONS = 8
 """Equal parts every move is cut into at least (the cycloid's terms span a quarter period each)."""
 
@@ -78,6 +83,20 @@ def inverter_dc_power(power: FloatArray, efficiency: Real) -> FloatArray:
     ``p / eta`` while ``p > 0``, ``eta p`` while ``p < 0``, W (or J: it is linear on each sign)."""
     dc: FloatArray = np.where(power > 0.0, power / efficiency, power * efficiency)
     return dc
+
+
+def unconverged(values: FloatArray, coefficients: FloatArray, scale: FloatArray | float) -> np.ndarray:
+    """The segments (every axis but the last of ``values``, W, and their Chebyshev
+    ``coefficients``) still to be halved: the tail ``max |c_21..c_23|`` exceeds ``TAIL * scale``
+    (``scale``: the largest ``|P|``, broadcast against the segments), unless it is noise: at least
+    a tenth of ``max |c_12..c_20|`` (the series stopped decaying) with those below ``NOISE`` of
+    the segment's own largest ``|P|``.  (Without that exception a segment whose evaluation is
+    noisier than ``TAIL`` doubles at every halving: 2^24 parts.)"""
+    tail = np.max(np.abs(coefficients[..., -3:]), axis=-1)
+    band = np.max(np.abs(coefficients[..., NODES // 2 : -3]), axis=-1)
+    noise = (tail >= 0.1 * band) & (band <= NOISE * np.max(np.abs(values), axis=-1))
+    result: np.ndarray = (tail > TAIL * scale) & ~noise
+    return result
 
 
 def node_times(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -293,16 +312,16 @@ def bus_power(axes: Sequence[AxisTimeline], period: float) -> BusPower:
     cuts = cuts[keep]
     cuts[-1] = period
     a, b = cuts[:-1], cuts[1:]
-    for _ in range(MAX_HALVINGS + 1):
+    for halvings in range(MAX_HALVINGS + 1):
         values = _bus_values(axes, a, b)
         coefficients = values @ _TO_COEFFICIENTS.T
         scale = float(np.max(np.abs(values))) or 1.0
-        unconverged = np.max(np.abs(coefficients[:, -3:]), axis=1) > TAIL * scale
-        if not np.any(unconverged):
-            break
+        halve = unconverged(values, coefficients, scale)
+        if halvings == MAX_HALVINGS or not np.any(halve):
+            break  # the segments a, b are those the coefficients were computed on
         middle = 0.5 * (a + b)
-        a = np.sort(np.concatenate([a, middle[unconverged]]))
-        b = np.sort(np.concatenate([b, middle[unconverged]]))
+        a = np.sort(np.concatenate([a, middle[halve]]))
+        b = np.sort(np.concatenate([b, middle[halve]]))
     return BusPower(a, b, coefficients, scale)
 
 
