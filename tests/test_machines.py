@@ -171,6 +171,9 @@ def test_bus_closed_form_equals_a_fine_simulation(seed: int, capacitance: float)
         (2, 3e-4, "rectifier", "cycloidal"),
         (4, 2e-4, "rectifier", "poly4567"),
         (5, 5.5e-4, "rectifier", "optimal"),
+        (4, 3e-3, "rectifier", "cycloidal"),  # the capacitor covers the largest powers
+        (6, 5e-5, "rectifier", "cycloidal"),  # 4 J: single pieces fill it from below half
+        (8, 5.5e-4, "regenerative", "cycloidal"),
     ],
 )
 def test_the_vectorised_closed_form_equals_it_schedule_by_schedule(
@@ -180,6 +183,19 @@ def test_the_vectorised_closed_form_equals_it_schedule_by_schedule(
     the trapezoid's piecewise-quadratic power and the smooth laws' interpolants of high degree."""
     cycle, schedule = random_cycle(seed, capacitance, supply)
     assert_batch_equals_single(with_profile(cycle, profile), schedule, np.random.default_rng(seed), 12)
+
+
+def test_the_vectorised_closed_form_of_a_regenerative_machine_read_from_its_file(tmp_path: Path) -> None:
+    """The supply's kind as a file gives it (a string parsed from TOML, not the literal)."""
+    path = tmp_path / "machine.toml"
+    path.write_text(
+        _gantry_text(tmp_path).replace(
+            'supply = "rectifier"', 'supply = "regenerative"\nsupply_efficiency = 0.9'
+        )
+    )
+    cycle, schedule = random_cycle(8, 5.5e-4)
+    cycle = with_profile(cycle.with_machine(load_machine(path)), "cycloidal")
+    assert_batch_equals_single(cycle, schedule, np.random.default_rng(8), 6)
 
 
 def assert_batch_equals_single(
