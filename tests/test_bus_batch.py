@@ -147,3 +147,16 @@ def test_the_batched_largest_value_is_zero_where_no_piece_is_marked() -> None:
     edges = np.array([[[-1.0, 1.0]], [[-1.0, 1.0]]])
     found = _largest_where(coefficients, np.full((2, 1), NODES - 1), edges, np.zeros((2, 1, 1), bool), None)
     assert found.tolist() == [0.0, 0.0]
+
+
+@pytest.mark.parametrize(("lo", "hi", "expected"), [(-1.0, 0.0, 0.75), (0.8, 1.0, 0.91), (0.0, 0.8, 1.0)])
+def test_a_stationary_point_counts_only_inside_its_piece(lo: float, hi: float, expected: float) -> None:
+    """``P = 1 - (x - 0.5)^2``: its maximum 1 at x = 0.5 counts only on a piece that holds 0.5; on
+    [-1, 0] the largest value is P(0) = 0.75, on [0.8, 1] P(0.8) = 0.91."""
+    coefficients = np.zeros((1, 1, NODES))
+    coefficients[0, 0, :3] = Polynomial([0.75, 1.0, -1.0]).convert(kind=Chebyshev).coef
+    edges = np.array([[[-1.0, lo, hi, 1.0]]])
+    where = np.array([[[False, True, False]]])
+    for start in (None, np.array([[[-1.0, lo, hi]]])):
+        found = _largest_where(coefficients, np.array([[2]]), edges, where, start)
+        assert found[0] == pytest.approx(expected, abs=1e-15)
