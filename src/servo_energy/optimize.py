@@ -481,17 +481,43 @@ def _asymmetric_start(
 ) -> Move:
     """One plant whose quickest feasible symmetric move, ``symmetric``, is longer than
     ``max_duration`` (s): the feasible shape of least energy at T = max_duration on a 0.02 grid of
-    (t1/T, t3/T) with ``t1 + t3 <= T``, else ``symmetric`` (which the caller reports infeasible)."""
+    (t1/T, t3/T) with ``t1 + t3 <= T``, refined twice on a 41 x 41 grid of a tenth the spacing
+    around the best shape so far (two of the coarser steps each way): SLSQP's start, from which,
+    on the sampled torque peak, it may not move far.  Else ``symmetric`` (which the caller reports
+    infeasible)."""
     fractions = np.linspace(0.02, 0.98, 49)
-    r1, r3 = (r.ravel() for r in np.meshgrid(fractions, fractions, indexing="ij"))
-    inside = r1 + r3 <= 1.0
-    r1, r3 = r1[inside], r3[inside]
-    feasible = _margin(axis, law, distance, max_duration, r1, r3) <= 0.0
-    if not np.any(feasible):
+    best = _best_shape(axis, coefficients, law, distance, max_duration, fractions, fractions)
+    if best is None:
         return symmetric
-    moves = law.plan(distance, max_duration, r1 * max_duration, r3 * max_duration)
+    for spacing in (0.002, 0.0002):
+        offsets = spacing * np.arange(-20, 21)
+        best = (
+            _best_shape(axis, coefficients, law, distance, max_duration, best[0] + offsets, best[1] + offsets)
+            or best
+        )
+    return law.plan(distance, max_duration, best[0] * max_duration, best[1] * max_duration)
+
+
+def _best_shape(
+    axis: AxisModel,
+    coefficients: EnergyCoefficients,
+    law: ThreePhaseLaw,
+    distance: Real,
+    duration: float,
+    ramp_up: FloatArray,
+    ramp_down: FloatArray,
+) -> tuple[float, float] | None:
+    """The feasible ``(t1/T, t3/T)`` of least energy at T = ``duration`` (s) on the product grid
+    ``ramp_up`` x ``ramp_down`` (those with t1, t3 > 0 and t1 + t3 <= T); None if none is."""
+    r1, r3 = (r.ravel() for r in np.meshgrid(ramp_up, ramp_down, indexing="ij"))
+    inside = (r1 > 0.0) & (r3 > 0.0) & (r1 + r3 <= 1.0)
+    r1, r3 = r1[inside], r3[inside]
+    feasible = _margin(axis, law, distance, duration, r1, r3) <= 0.0
+    if not np.any(feasible):
+        return None
+    moves = law.plan(distance, duration, r1 * duration, r3 * duration)
     k = int(np.argmin(np.where(feasible, move_energy(coefficients, moves), np.inf)))
-    return law.plan(distance, max_duration, r1[k] * max_duration, r3[k] * max_duration)
+    return float(r1[k]), float(r3[k])
 
 
 def _margin(
