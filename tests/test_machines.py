@@ -30,6 +30,7 @@ from servo_energy.bus_cycle import (
     bus_cycle,
     bus_power,
     chopper_free_capacity,
+    cycle_cuts,
     evaluate,
     placed_moves,
     timelines,
@@ -42,7 +43,6 @@ from servo_energy.errors import ScenarioError
 from servo_energy.laws import get_law
 from servo_energy.machine import MachineBus, MachineRecordError, load_machine
 from servo_energy.machine_cycle import MachineCycle, Schedule, load_machine_cycle
-from servo_energy.plant import Plant
 from servo_energy.plant_record import load_plant
 from servo_energy.regeneration import BusModel, cycle_energy
 from servo_energy.schedule import (
@@ -218,45 +218,35 @@ def assert_batch_equals_single(
             assert getattr(batch, name)[row] == pytest.approx(expected, rel=1e-10), name
 
 
-def spinning_unbalance(turned: float) -> tuple[MachineCycle, Schedule]:
-    """The gantry with X an unbalanced direct-drive rotary axis (the index table's motor and
-    fixture, 1:1) turning ``turned`` rad per move: gravity ``U cos q`` swings so often within one
-    segment that its degree-23 interpolant has not converged, and the bus closed form halves it."""
+def with_unbalanced_axis(index: int, distances: tuple[float, ...]) -> tuple[MachineCycle, Schedule]:
+    """The gantry with axis ``index`` on the index table's motor and unbalanced fixture (0.8 kg m)
+    at 1:1, lossless, its moves turning ``distances`` rad (summing to 0: the cycle comes back)."""
     cycle, schedule = random_cycle(1, 2e-4)
-    axes = (replace(cycle.machine.axes[0], plant=direct_unbalance()), *cycle.machine.axes[1:])
-    cycle = cycle.with_machine(replace(cycle.machine, axes=axes))
-    moves = tuple(
-        replace(move, distance=math.copysign(turned, move.distance)) if move.axis == 0 else move
-        for move in cycle.moves
-    )
-    return replace(cycle, moves=moves), schedule
-
-
-def unbalanced_axis(plant: Plant, distances: tuple[float, ...]) -> tuple[MachineCycle, Schedule]:
-    """The gantry with Z on the index table's motor and unbalanced fixture at 1:1 (``plant``),
-    its four moves turning ``distances`` rad (summing to 0: the cycle comes back)."""
-    cycle, schedule = random_cycle(1, 2e-4)
-    axes = (*cycle.machine.axes[:2], replace(cycle.machine.axes[2], plant=plant))
-    cycle = cycle.with_machine(replace(cycle.machine, axes=axes))
-    turns = iter(distances)
-    moves = tuple(replace(move, distance=next(turns)) if move.axis == 2 else move for move in cycle.moves)
-    return replace(cycle, moves=moves), schedule
-
-
-def direct_unbalance() -> Plant:
-    """The index table's motor and unbalanced fixture (0.8 kg m) at 1:1, lossless."""
     table = load_plant(ROOT / "plants" / "index_table.toml")
-    return replace(
+    plant = replace(
         table,
         transmission=replace(table.transmission, ratio=1.0, efficiency=1.0),
         load=replace(table.load, mass_or_inertia=1e-3),
     )
+    axes = list(cycle.machine.axes)
+    axes[index] = replace(axes[index], plant=plant)
+    cycle = cycle.with_machine(replace(cycle.machine, axes=tuple(axes)))
+    turns = iter(distances)
+    moves = tuple(replace(move, distance=next(turns)) if move.axis == index else move for move in cycle.moves)
+    return replace(cycle, moves=moves), schedule
+
+
+def spinning_unbalance(turned: float) -> tuple[MachineCycle, Schedule]:
+    """X on that unbalanced direct drive turning ``turned`` rad out and back: gravity ``U cos q``
+    swings so often within one segment that its degree-23 interpolant has not converged, and the
+    bus closed form halves it."""
+    return with_unbalanced_axis(0, (turned, -turned))
 
 
 def test_the_vectorised_closed_form_holds_an_unbalanced_axis_where_each_move_leaves_it() -> None:
     """Z stops at -3, -2 and -4 rad between its moves, each with its own holding torque
     ``U g cos q``: the holding powers in the order the moves leave it (read backwards they differ)."""
-    cycle, schedule = unbalanced_axis(direct_unbalance(), (-3.0, 1.0, -2.0, 4.0))
+    cycle, schedule = with_unbalanced_axis(2, (-3.0, 1.0, -2.0, 4.0))
     assert_batch_equals_single(cycle, schedule, np.random.default_rng(9), 3)
 
 
@@ -273,9 +263,8 @@ def very_viscous_optimal(viscous: float) -> tuple[MachineCycle, Schedule]:
 
 
 def cut_count(axes: list[AxisTimeline], period: float) -> int:
-    """The segments the bus closed form starts from: every axis's breakpoints, slivers merged."""
-    cuts = np.unique(np.clip([0.0, period, *(t for axis in axes for t in axis.breakpoints())], 0.0, period))
-    return int(np.count_nonzero(np.diff(cuts) > 1e-12 * period))
+    """The segments the bus closed form starts from, before any halving."""
+    return len(cycle_cuts(axes, period)) - 1
 
 
 def assert_equals_fine_simulation(cycle: MachineCycle, schedule: Schedule) -> None:

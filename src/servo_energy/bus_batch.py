@@ -110,13 +110,13 @@ def bus_cycles(cycle: MachineCycle, starts: FloatArray, durations: FloatArray) -
     pieces = energies.reshape(count, -1)
     held = np.any(pieces != 0.0, axis=0)  # the rest (padding, slivers) leave the capacitor as it is
     grid, chopper, stored, before_held = _scan(pieces[:, held], bus.storable_energy)
-    before = np.zeros(pieces.shape)
-    before[:, held] = before_held
-    shape = energies.shape
-    supplied = (energies > 0.0) & (before.reshape(shape) < energies)
-    burnt = (energies < 0.0) & (bus.storable_energy - before.reshape(shape) < -energies)
-    grid_from = _crossing(coefficients, half, edges, np.where(supplied, before.reshape(shape), 0.0), supplied)
-    room = bus.storable_energy - before.reshape(shape)
+    flat_before = np.zeros(pieces.shape)
+    flat_before[:, held] = before_held
+    before = flat_before.reshape(energies.shape)
+    supplied = (energies > 0.0) & (before < energies)
+    burnt = (energies < 0.0) & (bus.storable_energy - before < -energies)
+    grid_from = _crossing(coefficients, half, edges, np.where(supplied, before, 0.0), supplied)
+    room = bus.storable_energy - before
     chopper_from = _crossing(coefficients, half, edges, np.where(burnt, -room, 0.0), burnt)
     peak_grid = _largest_where(coefficients, degrees, edges, supplied, grid_from)
     peak_chopper = _largest_where(-coefficients, degrees, edges, burnt, chopper_from)

@@ -18,8 +18,8 @@ end, and ``MOVE_SUBDIVISIONS`` equal parts of it).  On each segment ``P`` is a C
 interpolant on ``NODES`` first-kind nodes, halved until its last coefficients fall below
 ``TAIL`` of the largest power (exact for the polynomial laws; converged for the cycloid's
 trigonometric terms and the optimal law's ``sinh``) or to the rounding noise of ``P`` itself
-(:func:`unconverged`).  Its real roots (companion-matrix
-eigenvalues) cut it into pieces of one sign, integrated by the interpolant's antiderivative; the
+(:func:`unconverged`).  Its real roots (companion-matrix eigenvalues) cut it into pieces of one
+sign, integrated by the interpolant's antiderivative; the
 capacitor's level is a running sum over those pieces, clipped at empty and full, and the instants
 it empties or fills are roots of the antiderivative (safeguarded Newton).  The peak grid power is
 the interpolant's largest value where the rectifier supplies.
@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
 
-from ._types import FloatArray, Real
+from ._types import BoolArray, FloatArray, Real
 from .laws import Move
 from .machine import MachineBus
 from .machine_cycle import MachineCycle, Schedule
@@ -85,7 +85,7 @@ def inverter_dc_power(power: FloatArray, efficiency: Real) -> FloatArray:
     return dc
 
 
-def unconverged(values: FloatArray, coefficients: FloatArray, scale: FloatArray | float) -> np.ndarray:
+def unconverged(values: FloatArray, coefficients: FloatArray, scale: FloatArray | float) -> BoolArray:
     """The segments (every axis but the last of ``values``, W, and their Chebyshev
     ``coefficients``) still to be halved: the tail ``max |c_21..c_23|`` exceeds ``TAIL * scale``
     (``scale``: the largest ``|P|``, broadcast against the segments), unless it is noise: at least
@@ -95,7 +95,7 @@ def unconverged(values: FloatArray, coefficients: FloatArray, scale: FloatArray 
     tail = np.max(np.abs(coefficients[..., -3:]), axis=-1)
     band = np.max(np.abs(coefficients[..., NODES // 2 : -3]), axis=-1)
     noise = (tail >= 0.1 * band) & (band <= NOISE * np.max(np.abs(values), axis=-1))
-    result: np.ndarray = (tail > TAIL * scale) & ~noise
+    result: BoolArray = (tail > TAIL * scale) & ~noise
     return result
 
 
@@ -305,12 +305,19 @@ class BusCycle:
         return {"grid": self.grid, "chopper": self.chopper, "peak": self.peak_grid_power}[name]
 
 
+def cycle_cuts(axes: Sequence[AxisTimeline], period: float) -> FloatArray:
+    """0, ``period`` and every axis's breakpoints in between, sorted, s; cuts closer than 1e-12 of
+    the period merged (the segments ``P`` is interpolated on before any halving)."""
+    times = np.clip([0.0, period, *(t for axis in axes for t in axis.breakpoints())], 0.0, period)
+    unique = np.unique(times)
+    cuts: FloatArray = unique[np.concatenate([[True], np.diff(unique) > 1e-12 * period])]
+    cuts[-1] = period
+    return cuts
+
+
 def bus_power(axes: Sequence[AxisTimeline], period: float) -> BusPower:
     """Cut the cycle into segments on which ``P`` is smooth and interpolate it to rounding."""
-    cuts = np.unique(np.clip([0.0, period, *(t for axis in axes for t in axis.breakpoints())], 0.0, period))
-    keep = np.concatenate([[True], np.diff(cuts) > 1e-12 * period])
-    cuts = cuts[keep]
-    cuts[-1] = period
+    cuts = cycle_cuts(axes, period)
     a, b = cuts[:-1], cuts[1:]
     for halvings in range(MAX_HALVINGS + 1):
         values = _bus_values(axes, a, b)
