@@ -46,3 +46,12 @@ def with_profile(cycle: MachineCycle, profile: str, axis: int | None = None) -> 
         replace(move, profile=profile) if axis is None or move.axis == axis else move for move in cycle.moves
     )
     return replace(cycle, moves=moves)
+
+
+def one_axis_cycle(capacitance: float, profile: str, axis: int = 0) -> tuple[MachineCycle, Schedule]:
+    """The gantry cycle's moves of ``axis`` alone (out and back, nothing they follow), planned by
+    ``profile``, on a bus of ``capacitance`` F; the other axes hold still."""
+    cycle, _ = random_cycle(1, capacitance)
+    moves = tuple(replace(m, after=(), profile=profile) for m in cycle.moves if m.axis == axis)
+    cycle = replace(cycle, moves=moves)
+    return cycle, cycle.programmed

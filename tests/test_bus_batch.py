@@ -6,7 +6,7 @@ derivative's roots. Newton's polish and the pieces' sums hide many of their faul
 schedule-by-schedule comparison (a root found only near enough is polished onto the true one;
 splitting a piece of one sign changes no energy), so each kernel is checked here on series with
 known answers: roots placed by construction, crossings by a bracketing root finder on the
-antiderivative, largest values by dense sampling.
+antiderivative, largest values by dense sampling, the capacitor's steady state in closed form.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from numpy.polynomial import Chebyshev, Polynomial
 from numpy.polynomial import chebyshev as cheb
 from scipy.optimize import brentq
 
-from servo_energy.bus_batch import _crossing, _degrees, _largest_where, _real_roots
+from servo_energy.bus_batch import _crossing, _degrees, _largest_where, _real_roots, _scan
 from servo_energy.bus_cycle import NODES
 
 
@@ -160,3 +160,17 @@ def test_a_stationary_point_counts_only_inside_its_piece(lo: float, hi: float, e
     for start in (None, np.array([[[-1.0, lo, hi]]])):
         found = _largest_where(coefficients, np.array([[2]]), edges, where, start)
         assert found[0] == pytest.approx(expected, abs=1e-15)
+
+
+def test_the_scan_runs_cycle_after_cycle_until_every_schedule_has_settled() -> None:
+    """Two schedules' pieces (J; > 0 taken from the capacitor, < 0 returned to it) on a 3 J
+    capacitor, from empty. The first returns 1 J and takes 0.9 J: it gains 0.1 J a cycle until the
+    return fills it, about 20 cycles on, then starts each cycle at 3 - 0.9 = 2.1 J and burns
+    0.1 J. The second takes 0.5 J and returns 0.2 J: settled from its second cycle, at 0.2 J with
+    0.3 J from the grid. (Each machine axis's cycle settles by its second; a cycle returning more
+    than it takes needs an external source, and shows whether the scan waits for the slowest.)"""
+    grid, chopper, start, before = _scan(np.array([[-1.0, 0.9], [0.5, -0.2]]), 3.0)
+    assert grid == pytest.approx([0.0, 0.3], rel=1e-12, abs=0.0)
+    assert chopper == pytest.approx([0.1, 0.0], rel=1e-12, abs=0.0)
+    assert start == pytest.approx([2.1, 0.2], rel=1e-12, abs=0.0)
+    assert before == pytest.approx(np.array([[2.1, 3.0], [0.2, 0.0]]), rel=1e-12, abs=1e-15)

@@ -22,7 +22,7 @@ import pytest
 
 import servo_energy.bus_batch as bus_batch_module
 import servo_energy.bus_cycle as bus_cycle_module
-from machine_cases import CYCLE, random_cycle, with_profile
+from machine_cases import CYCLE, one_axis_cycle, random_cycle, with_profile
 from servo_energy.bus_batch import bus_cycles
 from servo_energy.bus_cycle import (
     AxisTimeline,
@@ -65,9 +65,10 @@ BUS_KEYS = ("capacitance", "supply_voltage", "supply_resistance", "chopper_on", 
 
 def fine_simulation(
     axes: list[AxisTimeline], period: float, bus: MachineBus, step: float = 1e-5, events: list | None = None
-) -> tuple[float, float, float]:  # type: ignore[type-arg]
-    """``(grid, chopper, peak grid power)`` per cycle in the steady state, integrated numerically
-    (3-point Gauss-Legendre on each interval)."""
+) -> tuple[float, float, float, float]:  # type: ignore[type-arg]
+    """``(grid, chopper, peak grid power, peak chopper power)`` per cycle in the steady state,
+    integrated numerically (3-point Gauss-Legendre on each interval; the peaks sampled at the
+    intervals' middles)."""
     edges = np.unique(
         np.clip(
             np.concatenate([np.arange(0.0, period, step), [period], *(a.breakpoints() for a in axes)]),
@@ -104,12 +105,13 @@ def fine_simulation(
             float(drawn - eta * np.sum(np.maximum(-energies, 0.0))),
             0.0,
             float(np.max(peak_candidates) / eta),
+            0.0,
         )
     capacity, stored = bus.storable_energy, 0.0
     previous = -1.0
     lows, widths = middle - half, 2.0 * half
     for _ in range(64):
-        start, grid, chopper, peak = stored, 0.0, 0.0, 0.0
+        start, grid, chopper, peak, chopper_peak = stored, 0.0, 0.0, 0.0, 0.0
         found: list[tuple[float, float]] = []  # (time, level) where it empties or fills, interpolated
         for energy, p, low, width in zip(
             energies.tolist(), peak_candidates.tolist(), lows, widths, strict=True
@@ -128,12 +130,14 @@ def fine_simulation(
                     found.append((low + width * (capacity - stored) / -energy, capacity))
                 stored = min(stored - energy, capacity)
                 chopper += burnt
+                if burnt > 0.0:
+                    chopper_peak = max(chopper_peak, -p)
         if abs(stored - start) <= 1e-12 * capacity and previous >= 0.0:
             break
         previous = start
     if events is not None:
         events.extend(found)
-    return grid, chopper, peak
+    return grid, chopper, peak, chopper_peak
 
 
 @pytest.mark.parametrize(
@@ -144,12 +148,13 @@ def test_bus_closed_form_equals_a_fine_simulation(seed: int, capacitance: float)
     cycle, schedule = random_cycle(seed, capacitance)
     exact = bus_cycle(cycle, schedule)
     events: list[tuple[float, float]] = []
-    grid, chopper, peak = fine_simulation(
+    grid, chopper, peak, chopper_peak = fine_simulation(
         timelines(cycle, schedule), cycle.period, cycle.machine.bus, events=events
     )
     assert exact.grid == pytest.approx(grid, rel=1e-9)
     assert exact.chopper == pytest.approx(chopper, rel=1e-9, abs=1e-9 * grid)
-    assert exact.peak_grid_power == pytest.approx(peak, rel=1e-3)  # the simulation's peak is sampled
+    assert exact.peak_grid_power == pytest.approx(peak, rel=1e-3)  # the simulation's peaks are sampled
+    assert exact.peak_chopper_power == pytest.approx(chopper_peak, rel=1e-3)
     levels = exact.levels[:, 1]
     capacity = cycle.machine.bus.storable_energy
     if capacitance < 1e-3:  # these small capacitors both fill and empty within the cycle
@@ -270,7 +275,7 @@ def cut_count(axes: list[AxisTimeline], period: float) -> int:
 def assert_equals_fine_simulation(cycle: MachineCycle, schedule: Schedule) -> None:
     """The bus closed form's grid and chopper energy against the fine simulation (rel 1e-9)."""
     exact = bus_cycle(cycle, schedule)
-    grid, chopper, _ = fine_simulation(timelines(cycle, schedule), cycle.period, cycle.machine.bus)
+    grid, chopper, _, _ = fine_simulation(timelines(cycle, schedule), cycle.period, cycle.machine.bus)
     assert exact.grid == pytest.approx(grid, rel=1e-9, abs=0.0)
     assert exact.chopper == pytest.approx(chopper, rel=1e-9, abs=1e-12 * grid)
 
@@ -323,10 +328,28 @@ def test_the_vectorised_closed_form_halves_as_one_by_one(
     assert_batch_equals_single(cycle, schedule, np.random.default_rng(6), 2)
 
 
+@pytest.mark.parametrize("profile", ["trapezoidal", "cycloidal"])
+def test_the_chopper_peak_where_a_deceleration_fills_the_capacitor_from_below_half(profile: str) -> None:
+    """X alone on 50 uF (4 J): its decelerations start below half full and fill the capacitor
+    partway through. The chopper's peak is the largest power from that instant on (on the
+    trapezoid the power at it), against the fine simulation and the vectorised form."""
+    cycle, schedule = one_axis_cycle(5e-5, profile)
+    exact = bus_cycle(cycle, schedule)
+    bus = cycle.machine.bus
+    grid, chopper, _, chopper_peak = fine_simulation(timelines(cycle, schedule), cycle.period, bus)
+    assert exact.grid == pytest.approx(grid, rel=1e-9, abs=0.0)
+    assert exact.chopper == pytest.approx(chopper, rel=1e-9, abs=0.0) and exact.chopper > 1.0
+    assert exact.peak_chopper_power == pytest.approx(chopper_peak, rel=1e-3)
+    capacity = bus.storable_energy
+    levels = exact.levels[:, 1]
+    assert np.any(levels[np.roll(levels, -1) == capacity] < 0.5 * capacity)  # filled from below half
+    assert_batch_equals_single(cycle, schedule, np.random.default_rng(3), 4)
+
+
 def test_regenerative_supply_equals_a_fine_simulation() -> None:
     cycle, schedule = random_cycle(7, 5.5e-4, supply="regenerative")
     exact = bus_cycle(cycle, schedule)
-    grid, _, peak = fine_simulation(timelines(cycle, schedule), cycle.period, cycle.machine.bus)
+    grid, _, peak, _ = fine_simulation(timelines(cycle, schedule), cycle.period, cycle.machine.bus)
     assert exact.grid == pytest.approx(grid, rel=1e-9)
     assert exact.chopper == 0.0 and exact.returned > 1.0
     assert np.all(exact.levels[:, 1] == 0.0) and exact.stored == 0.0
@@ -898,7 +921,7 @@ def test_an_unbalanced_rotary_axis_on_a_machine_bus(tmp_path: Path) -> None:
     holds = timelines(cycle, cycle.programmed)[0].holds
     assert abs(holds[1] - holds[0]) > 1e-3 * holds[0]  # the rests differ: gravity at 0 and at 1 rad
     exact = bus_cycle(cycle, cycle.programmed)
-    grid, chopper, _ = fine_simulation(timelines(cycle, cycle.programmed), cycle.period, cycle.machine.bus)
+    grid, chopper, _, _ = fine_simulation(timelines(cycle, cycle.programmed), cycle.period, cycle.machine.bus)
     assert exact.grid == pytest.approx(grid, rel=1e-9) and exact.chopper == pytest.approx(
         chopper, abs=1e-9 * grid
     )
