@@ -48,10 +48,14 @@ def with_profile(cycle: MachineCycle, profile: str, axis: int | None = None) -> 
     return replace(cycle, moves=moves)
 
 
-def one_axis_cycle(capacitance: float, profile: str, axis: int = 0) -> tuple[MachineCycle, Schedule]:
-    """The gantry cycle's moves of ``axis`` alone (out and back, nothing they follow), planned by
-    ``profile``, on a bus of ``capacitance`` F; the other axes hold still."""
-    cycle, _ = random_cycle(1, capacitance)
-    moves = tuple(replace(m, after=(), profile=profile) for m in cycle.moves if m.axis == axis)
+def one_axis_cycle(
+    capacitance: float, profile: str, scale: float = 1.0, supply: str = "rectifier"
+) -> tuple[MachineCycle, Schedule]:
+    """The gantry cycle's X moves alone (out and back, nothing they follow), ``scale`` times as
+    long, planned by ``profile``, on a ``supply`` bus of ``capacitance`` F; Y and Z hold still."""
+    cycle, _ = random_cycle(1, capacitance, supply)
+    moves = tuple(
+        replace(m, after=(), profile=profile, distance=scale * m.distance) for m in cycle.moves if m.axis == 0
+    )
     cycle = replace(cycle, moves=moves)
     return cycle, cycle.programmed

@@ -169,8 +169,9 @@ def test_the_scan_runs_cycle_after_cycle_until_every_schedule_has_settled() -> N
     0.1 J. The second takes 0.5 J and returns 0.2 J: settled from its second cycle, at 0.2 J with
     0.3 J from the grid. (Each machine axis's cycle settles by its second; a cycle returning more
     than it takes needs an external source, and shows whether the scan waits for the slowest.)"""
-    grid, chopper, start, before = _scan(np.array([[-1.0, 0.9], [0.5, -0.2]]), 3.0)
-    assert grid == pytest.approx([0.0, 0.3], rel=1e-12, abs=0.0)
-    assert chopper == pytest.approx([0.1, 0.0], rel=1e-12, abs=0.0)
-    assert start == pytest.approx([2.1, 0.2], rel=1e-12, abs=0.0)
-    assert before == pytest.approx(np.array([[2.1, 3.0], [0.2, 0.0]]), rel=1e-12, abs=1e-15)
+    for rows in ([0, 1], [0]):  # the second: every schedule still changing after its second cycle
+        grid, chopper, start, before = _scan(np.array([[-1.0, 0.9], [0.5, -0.2]])[rows], 3.0)
+        assert grid == pytest.approx([0.0, 0.3][: len(rows)], rel=1e-12, abs=0.0)
+        assert chopper == pytest.approx([0.1, 0.0][: len(rows)], rel=1e-12, abs=0.0)
+        assert start == pytest.approx([2.1, 0.2][: len(rows)], rel=1e-12, abs=0.0)
+        assert before == pytest.approx(np.array([[2.1, 3.0], [0.2, 0.0]])[rows], rel=1e-12, abs=1e-15)

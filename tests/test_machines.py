@@ -346,6 +346,27 @@ def test_the_chopper_peak_where_a_deceleration_fills_the_capacitor_from_below_ha
     assert_batch_equals_single(cycle, schedule, np.random.default_rng(3), 4)
 
 
+@pytest.mark.parametrize(
+    ("scale", "capacitance", "supply"),
+    [(0.005, 5e-5, "rectifier"), (0.005, 5e-5, "regenerative"), (0.6, 1e-6, "rectifier")],
+)
+def test_the_peaks_in_pieces_of_under_a_joule(scale: float, capacitance: float, supply: str) -> None:
+    """X alone moving 1.25 mm (the largest grid power in a piece of under 1 J: Y and Z's 14 W of
+    holding over a short segment) or 0.15 m onto 1 uF (each piece the chopper burns under 1 J):
+    the peaks, against the fine simulation and the vectorised form. A piece counts by its sign,
+    whatever its size."""
+    cycle, schedule = one_axis_cycle(capacitance, "trapezoidal", scale, supply)
+    exact = bus_cycle(cycle, schedule)
+    grid, chopper, peak, chopper_peak = fine_simulation(
+        timelines(cycle, schedule), cycle.period, cycle.machine.bus
+    )
+    assert exact.grid == pytest.approx(grid, rel=1e-9, abs=0.0)
+    assert exact.chopper == pytest.approx(chopper, rel=1e-9, abs=1e-12 * grid)
+    assert exact.peak_grid_power == pytest.approx(peak, rel=1e-3, abs=0.0)
+    assert exact.peak_chopper_power == pytest.approx(chopper_peak, rel=1e-3, abs=0.0)
+    assert_batch_equals_single(cycle, schedule, np.random.default_rng(5), 4)
+
+
 def test_regenerative_supply_equals_a_fine_simulation() -> None:
     cycle, schedule = random_cycle(7, 5.5e-4, supply="regenerative")
     exact = bus_cycle(cycle, schedule)
