@@ -39,7 +39,7 @@ from servo_energy.coefficients import round_trip
 from servo_energy.drive.components import DcBus
 from servo_energy.drive.parameters import DEFAULTS, record_values
 from servo_energy.energy import Peaks, motor_peaks
-from servo_energy.errors import ScenarioError
+from servo_energy.errors import InputError, ScenarioError
 from servo_energy.laws import get_law
 from servo_energy.machine import MachineBus, MachineRecordError, load_machine
 from servo_energy.machine_cycle import MachineCycle, Schedule, load_machine_cycle
@@ -494,16 +494,22 @@ def test_the_optimiser_beats_brute_force(tmp_path: Path) -> None:
     assert within_rated_torque(cycle, result.scheduled.bus)
 
 
+def with_rated_torque(cycle: MachineCycle, axis: str, rated: float) -> MachineCycle:
+    """``cycle`` with ``axis``'s motor rated ``rated`` N m (RMS)."""
+    index = cycle.machine.index(axis)
+    axes = list(cycle.machine.axes)
+    motor = replace(axes[index].plant.motor, rated_torque=rated)
+    axes[index] = replace(axes[index], plant=replace(axes[index].plant, motor=motor))
+    return cycle.with_machine(replace(cycle.machine, axes=tuple(axes)))
+
+
 def test_a_rated_torque_the_schedule_would_exceed_is_kept(tmp_path: Path) -> None:
     """A Z motor rated just above the programmed cycle's RMS torque: the schedule found keeps it."""
     cycle = small_cycle(tmp_path)
     programmed = bus_cycle(cycle, cycle.programmed)
     z = cycle.machine.index("z")
     rated = programmed.axes[z].rms_torque * 1.0001
-    axes = list(cycle.machine.axes)
-    motor = replace(axes[z].plant.motor, rated_torque=rated)
-    axes[z] = replace(axes[z], plant=replace(axes[z].plant, motor=motor))
-    tight = cycle.with_machine(replace(cycle.machine, axes=tuple(axes)))
+    tight = with_rated_torque(cycle, "z", rated)
     result = optimise_schedule(tight, 2048)
     assert result.scheduled.bus.axes[z].rms_torque <= rated * (1 + 1e-12)
     assert within_rated_torque(tight, result.scheduled.bus)
@@ -516,6 +522,32 @@ def test_a_rated_torque_the_schedule_would_exceed_is_kept(tmp_path: Path) -> Non
             ),
         ),
     )
+
+
+def test_a_rated_torque_only_longer_moves_keep_is_searched_for_from_the_own_optimum() -> None:
+    """Y rated 0.1 % under its RMS torque with every move at its own optimum: every screened
+    schedule shares those durations, so none keeps it (the RMS torque over a fixed period
+    depends on the durations alone); the search must take its first schedule that does."""
+    cycle = load_machine_cycle(CYCLE)
+    own = optimise_schedule(cycle, 256).own_optimum.bus
+    y = cycle.machine.index("y")
+    tight = with_rated_torque(cycle, "y", 0.999 * own.axes[y].rms_torque)
+    result = optimise_schedule(tight, 256)
+    assert within_rated_torque(tight, result.scheduled.bus)
+    assert not within_rated_torque(tight, result.own_optimum.bus)
+    assert bool(tight.feasible(result.scheduled.schedule))
+
+
+def test_a_rated_torque_no_schedule_keeps_is_refused_naming_it() -> None:
+    """Z rated at 0.3 of its RMS torque at the own optimum: an InputError naming the axis's rated
+    torque and its RMS torque, not a failed assertion."""
+    cycle = load_machine_cycle(CYCLE)
+    own = optimise_schedule(cycle, 256).own_optimum.bus
+    rms = own.axes[cycle.machine.index("z")].rms_torque
+    with pytest.raises(InputError, match=r"axis z's RMS torque") as refused:
+        optimise_schedule(with_rated_torque(cycle, "z", 0.3 * rms), 256)
+    assert refused.value.field == "axis z motor.rated_torque" and refused.value.value == 0.3 * rms
+    assert f"{rms:.6g} N m" in str(refused.value)
 
 
 def test_the_shipped_gantry() -> None:

@@ -172,11 +172,17 @@ def _move_cost(duration: float, cycle: MachineCycle, k: int, origin: float) -> f
 
 def within_rated_torque(cycle: MachineCycle, bus: BusCycle) -> bool:
     """Whether every axis's RMS torque over the cycle keeps its motor's rated torque (where given)."""
-    rated = [spec.plant.motor.rated_torque for spec in cycle.machine.axes]
-    return all(
-        limit is None or axis.rms_torque <= limit * (1.0 + 1e-12)
-        for axis, limit in zip(bus.axes, rated, strict=True)
-    )
+    return not _over_rated_torque(cycle, bus)
+
+
+def _over_rated_torque(cycle: MachineCycle, bus: BusCycle) -> list[tuple[str, float, float]]:
+    """``(axis, RMS torque, rated torque)`` of each axis whose RMS torque over the cycle exceeds
+    its motor's rated torque, N m."""
+    return [
+        (spec.name, axis.rms_torque, limit)
+        for spec, axis in zip(cycle.machine.axes, bus.axes, strict=True)
+        if (limit := spec.plant.motor.rated_torque) is not None and axis.rms_torque > limit * (1.0 + 1e-12)
+    ]
 
 
 def fitted(cycle: MachineCycle, shortest: FloatArray, durations: FloatArray) -> FloatArray:
@@ -363,7 +369,12 @@ def _regenerative(bus: FloatArray, eta: float, objective: str, h: float) -> Floa
 
 
 def optimise_schedule(cycle: MachineCycle, max_schedules: int = 1_000_000) -> ScheduleResult:
-    """Screen ``max_schedules`` schedules, refine the best exactly, and report beside the baselines."""
+    """Screen ``max_schedules`` schedules, refine the best exactly, and report beside the baselines.
+
+    Raises
+    ------
+    InputError
+        No schedule tried keeps every axis's RMS torque within its motor's rated torque."""
     shortest = shortest_durations(cycle)
     programmed = Plan(cycle.programmed, bus_cycle(cycle, cycle.programmed))
     own = fitted(cycle, shortest, own_optimum(cycle, shortest))
@@ -404,14 +415,20 @@ def optimise_schedule(cycle: MachineCycle, max_schedules: int = 1_000_000) -> Sc
                     k = free[j]
                     d_try[k] = min(high[j], max(low[j], d_try[k] + sign * step * (high[j] - low[j])))
                 trial, trial_plan = exact(f_try, d_try)
-                if trial < value - 1e-12 * abs(value):
+                if trial < (value - 1e-12 * abs(value) if math.isfinite(value) else math.inf):
                     value, plan, f, durations, improved = trial, trial_plan, f_try, d_try, True
                     break
         if not improved:
             step *= 0.5
             if step < 1.0 / 512.0:
                 break
-    assert plan is not None
+    if plan is None:
+        axis, rms, rated = _over_rated_torque(cycle, own_plan.bus)[0]
+        reason = (
+            f"no schedule tried keeps axis {axis}'s RMS torque under it ({rms:.6g} N m with every move at"
+            " its own optimum)"
+        )
+        raise InputError(f"axis {axis} motor.rated_torque", rated, reason)
     return ScheduleResult(
         cycle=cycle,
         programmed=programmed,
