@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.integrate import quad
 
 import servo_energy.bus_batch as bus_batch_module
 import servo_energy.bus_cycle as bus_cycle_module
@@ -439,9 +440,10 @@ def test_chopper_free_capacitance() -> None:
         assert (found.chopper > 1e-9) == burns
 
 
-def small_cycle(tmp_path: Path) -> MachineCycle:
-    """Two axes of the gantry, three moves free in start, fixed durations: a grid brute force can cover."""
-    text = CYCLE.read_text()
+def small_cycle(tmp_path: Path, objective: str = "grid") -> MachineCycle:
+    """Two axes of the gantry, three moves free in start, fixed durations: a grid brute force can
+    cover; its ``objective`` as the file gives it."""
+    text = CYCLE.read_text().replace('objective = "grid"', f'objective = "{objective}"')
     moves = text.split("[[move]]")
     keep = [moves[0]] + [
         m for m in moves[1:] if '"y"' in m.split("profile")[0] or '"z"' in m.split("profile")[0]
@@ -456,16 +458,25 @@ def small_cycle(tmp_path: Path) -> MachineCycle:
 
 @pytest.mark.parametrize("objective", ["chopper", "peak"])
 def test_the_other_objectives(tmp_path: Path, objective: str) -> None:
-    """Minimising the chopper energy or the peak grid power: never worse than the program; a peak's
-    saving is in W, with no energy per year."""
-    cycle = replace(small_cycle(tmp_path), objective=objective)
+    """Minimising the chopper energy or the peak grid power (the objective read from the file):
+    never worse than the program; the saving against it in the objective's unit and in %; a
+    peak's in W, with no energy per year, the chopper's also in kWh per year (4000 h of 4.8 s
+    cycles)."""
+    cycle = small_cycle(tmp_path, objective)
     result = optimise_schedule(cycle, 2048)
-    assert result.scheduled.bus.objective(objective) <= result.programmed.bus.objective(objective) + 1e-9
+    before = result.programmed.bus.objective(objective)
+    after = result.scheduled.bus.objective(objective)
+    assert after <= before + 1e-9
     saving = result.saving(result.programmed)
     assert saving["unit"] == ("W" if objective == "peak" else "J per cycle")
-    before = result.programmed.bus.objective(objective)
-    assert saving["percent"] == pytest.approx(100.0 * float(saving["per_cycle"]) / before)
-    assert ("kWh_per_year" in saving) == (objective != "peak")
+    assert saving["per_cycle"] == pytest.approx(before - after, rel=1e-12, abs=0.0)
+    assert saving["percent"] == pytest.approx(100.0 * (before - after) / before, rel=1e-12, abs=1e-12)
+    if objective == "peak":  # here no schedule found has a lower peak than the program
+        assert "kWh_per_year" not in saving
+    else:
+        assert before - after > 0.01
+        year = (before - after) * 4000.0 * 3600.0 / 4.8 / 3.6e6
+        assert saving["kWh_per_year"] == pytest.approx(year, rel=1e-12, abs=0.0)
 
 
 def test_the_screen_agrees_with_the_exact_closed_form(tmp_path: Path) -> None:
@@ -887,6 +898,37 @@ def test_shortest_durations_are_the_limits() -> None:
     assert shortest[[m.name for m in cycle.moves].index("y_out")] > 0.5  # Y's 4 N m binds below 0.59 s
 
 
+def move_cost_by_quadrature(cycle: MachineCycle, k: int, duration: float, origin: float) -> float:
+    """``int_0^T d dt - d_hold T``, J: move ``k`` alone from ``origin``, its axis's DC power
+    integrated by adaptive quadrature over the move's phases, less the DC power it holds with
+    once it has arrived (sampled 1 s after the move), times ``T``."""
+    move = cycle.moves[k]
+    spec = cycle.machine.axes[move.axis]
+    model = spec.model()
+    placed = PlacedMove(move.move(duration, model), move.direction, origin, 0.0)
+    timeline = AxisTimeline(spec.name, model, spec.inverter_efficiency, [placed])
+
+    def power(t: float) -> float:
+        return float(timeline.dc_power(np.array([t]))[0])
+
+    points = sorted({t for t in timeline.breakpoints() if 0.0 < t < duration})
+    moving = quad(power, 0.0, duration, points=points, limit=1000, epsabs=0.0, epsrel=1e-12)[0]
+    return moving - power(duration + 1.0) * duration
+
+
+def test_a_moves_own_cost_is_its_energy_beyond_holding_still(tmp_path: Path) -> None:
+    """``_move_cost`` (what the own optimum minimises) against quadrature of the axis's DC power:
+    every move of the gantry (Z against gravity both ways) and of an index table, which holds
+    differently where each move leaves it."""
+    for cycle in (load_machine_cycle(CYCLE), table_and_z_cycle(tmp_path)):
+        origins = [p.origin for p in placed_moves(cycle, cycle.programmed)]
+        for k, move in enumerate(cycle.moves):
+            for duration in (move.duration, 1.3 * move.duration):
+                expected = move_cost_by_quadrature(cycle, k, duration, origins[k])
+                cost = _move_cost(duration, cycle, k, origins[k])
+                assert cost == pytest.approx(expected, rel=1e-9, abs=0.0)
+
+
 def test_own_optimum_is_each_moves_minimum() -> None:
     """Each free move's own optimum against a dense scan of its cost."""
     cycle = load_machine_cycle(CYCLE)
@@ -922,6 +964,14 @@ def test_the_screen_returns_its_best_and_covers_its_grid() -> None:
     assert len(grid) == size and grid.min() == 0.0 and grid.max() == 1.0
 
 
+def test_the_screen_refuses_a_schedule_count_beyond_its_bounds() -> None:
+    """1 to 10 000 000 schedules; the refusal names the bounds."""
+    cycle = load_machine_cycle(CYCLE)
+    for count in (0, 10_000_002):
+        with pytest.raises(InputError, match=r"must be in \[1, 10000000\]"):
+            screen(cycle, cycle.programmed.durations, count)
+
+
 @pytest.mark.parametrize("supply", ["rectifier", "regenerative"])
 def test_the_screens_peak_power(supply: str) -> None:
     """The screen's peak grid power (the largest cell mean) against the exact peak: never above it,
@@ -943,10 +993,9 @@ def test_the_screen_of_a_regenerative_supply(tmp_path: Path) -> None:
         assert value == pytest.approx(bus_cycle(cycle, Schedule(starts, schedule.durations)).grid, rel=3e-3)
 
 
-def test_an_unbalanced_rotary_axis_on_a_machine_bus(tmp_path: Path) -> None:
-    """An index table (gravity depends on its angle, so its holding power differs in each rest)
-    beside the Z axis: the screen's rests per cell agree with the exact form, which agrees with
-    the fine simulation."""
+def table_and_z_cycle(tmp_path: Path) -> MachineCycle:
+    """An index table (its gravity depends on its angle: it holds differently at 0 and 1 rad)
+    turning out and back beside Z lowering and lifting, each move free in [1.2, 1.5] s."""
     plants = ROOT / "plants"
     machine = tmp_path / "table_machine.toml"
     machine.write_text(
@@ -970,7 +1019,14 @@ def test_an_unbalanced_rotary_axis_on_a_machine_bus(tmp_path: Path) -> None:
         )
     path = tmp_path / "table_cycle.toml"
     path.write_text(text)
-    cycle = load_machine_cycle(path)
+    return load_machine_cycle(path)
+
+
+def test_an_unbalanced_rotary_axis_on_a_machine_bus(tmp_path: Path) -> None:
+    """An index table (gravity depends on its angle, so its holding power differs in each rest)
+    beside the Z axis: the screen's rests per cell agree with the exact form, which agrees with
+    the fine simulation."""
+    cycle = table_and_z_cycle(tmp_path)
     holds = timelines(cycle, cycle.programmed)[0].holds
     assert abs(holds[1] - holds[0]) > 1e-3 * holds[0]  # the rests differ: gravity at 0 and at 1 rad
     exact = bus_cycle(cycle, cycle.programmed)
