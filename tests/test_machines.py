@@ -964,6 +964,25 @@ def test_the_screen_returns_its_best_and_covers_its_grid() -> None:
     assert len(grid) == size and grid.min() == 0.0 and grid.max() == 1.0
 
 
+@pytest.mark.parametrize(
+    ("limit", "moves"), [(1, 3), (5, 3), (7, 1), (1000, 3), (1001, 3), (4096, 4), (5000, 8), (1_000_000, 8)]
+)
+def test_the_screens_grid_is_the_largest_even_product_grid_within_its_limit(limit: int, moves: int) -> None:
+    """``_grid``: a full product grid (every combination once) of equally spaced values in [0, 1]
+    per move, their counts differing by at most one, at most ``limit`` points, and maximal: one
+    more value for any move of the fewest would exceed ``limit``."""
+    grid = _grid(limit, moves, limit)
+    columns = [np.unique(grid[:, k]) for k in range(moves)]
+    sizes = [len(c) for c in columns]
+    assert len(grid) == math.prod(sizes) <= limit
+    assert len(np.unique(grid, axis=0)) == len(grid)
+    assert max(sizes) - min(sizes) <= 1
+    assert math.prod(sizes) // min(sizes) * (min(sizes) + 1) > limit
+    for values in columns:
+        expected = np.linspace(0.0, 1.0, len(values)) if len(values) > 1 else [0.0]
+        assert values == pytest.approx(expected, abs=1e-15)
+
+
 def test_the_screen_refuses_a_schedule_count_beyond_its_bounds() -> None:
     """1 to 10 000 000 schedules; the refusal names the bounds."""
     cycle = load_machine_cycle(CYCLE)
