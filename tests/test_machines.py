@@ -880,6 +880,11 @@ def test_place_spans_each_moves_allowed_range() -> None:
     assert np.all(late >= early - 1e-12)
     # z_place_down as early as it may: 0.3 s before the later of x_out (0.8 s) and y_out (0.6 s)
     assert early[2] == pytest.approx(0.8 - 0.3)
+    for k in range(n):  # each as early (late) as it may: 1 us earlier (later) breaks a rule
+        for starts, shift in ((early, -1e-6), (late, 1e-6)):
+            moved = starts.copy()
+            moved[k] += shift
+            assert not bool(cycle.feasible(Schedule(moved, durations))), (cycle.moves[k].name, shift)
 
 
 def test_shortest_durations_are_the_limits() -> None:
