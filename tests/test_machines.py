@@ -479,6 +479,17 @@ def test_the_other_objectives(tmp_path: Path, objective: str) -> None:
         assert saving["kWh_per_year"] == pytest.approx(year, rel=1e-12, abs=0.0)
 
 
+def test_a_saving_against_nothing_is_zero_percent(tmp_path: Path) -> None:
+    """The chopper energy minimised on a 50 mF bus, which burns nothing whatever the schedule:
+    0 J saved, 0 % (not a division by zero, nor any other number)."""
+    cycle = small_cycle(tmp_path, "chopper")
+    bus = replace(cycle.machine.bus, bus=replace(cycle.machine.bus.bus, capacitance=0.05))
+    result = optimise_schedule(cycle.with_machine(replace(cycle.machine, bus=bus)), 256)
+    saving = result.saving(result.programmed)
+    assert result.programmed.bus.chopper == 0.0 and saving["per_cycle"] == 0.0
+    assert saving["percent"] == 0.0 and saving["kWh_per_year"] == 0.0
+
+
 def test_the_screen_agrees_with_the_exact_closed_form(tmp_path: Path) -> None:
     cycle = small_cycle(tmp_path)
     durations = cycle.programmed.durations
