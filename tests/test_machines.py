@@ -1059,8 +1059,8 @@ def table_and_z_cycle(tmp_path: Path) -> MachineCycle:
 
 def test_an_unbalanced_rotary_axis_on_a_machine_bus(tmp_path: Path) -> None:
     """An index table (gravity depends on its angle, so its holding power differs in each rest)
-    beside the Z axis: the screen's rests per cell agree with the exact form, which agrees with
-    the fine simulation."""
+    beside the Z axis: the screen's rests per cell agree with the exact form (within 1e-4; 3e-6
+    measured: starts falling on the cells, no rounding), which agrees with the fine simulation."""
     cycle = table_and_z_cycle(tmp_path)
     holds = timelines(cycle, cycle.programmed)[0].holds
     assert abs(holds[1] - holds[0]) > 1e-3 * holds[0]  # the rests differ: gravity at 0 and at 1 rad
@@ -1073,5 +1073,5 @@ def test_an_unbalanced_rotary_axis_on_a_machine_bus(tmp_path: Path) -> None:
     for f, value in zip(fractions[:3], values[:3], strict=True):
         starts, _ = place(cycle, cycle.programmed.durations, f)
         assert value == pytest.approx(
-            bus_cycle(cycle, Schedule(starts, cycle.programmed.durations)).grid, rel=3e-3
+            bus_cycle(cycle, Schedule(starts, cycle.programmed.durations)).grid, rel=1e-4
         )
