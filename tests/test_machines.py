@@ -1060,7 +1060,7 @@ def table_and_z_cycle(tmp_path: Path) -> MachineCycle:
 def test_an_unbalanced_rotary_axis_on_a_machine_bus(tmp_path: Path) -> None:
     """An index table (gravity depends on its angle, so its holding power differs in each rest)
     beside the Z axis: the screen's rests per cell agree with the exact form (within 1e-4; 3e-6
-    measured: starts falling on the cells, no rounding), which agrees with the fine simulation."""
+    measured), which agrees with the fine simulation."""
     cycle = table_and_z_cycle(tmp_path)
     holds = timelines(cycle, cycle.programmed)[0].holds
     assert abs(holds[1] - holds[0]) > 1e-3 * holds[0]  # the rests differ: gravity at 0 and at 1 rad
