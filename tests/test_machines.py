@@ -1005,6 +1005,8 @@ def test_the_screen_refuses_a_schedule_count_beyond_its_bounds() -> None:
     for count in (0, 10_000_002):
         with pytest.raises(InputError, match=r"must be in \[1, 10000000\]"):
             screen(cycle, cycle.programmed.durations, count)
+    fractions, _, size = screen(cycle, cycle.programmed.durations, 1)
+    assert size == 1 and np.all(fractions == 0.0)
 
 
 @pytest.mark.parametrize("supply", ["rectifier", "regenerative"])
