@@ -47,7 +47,12 @@ from servo_energy.machine_cycle import MachineCycle, Schedule, load_machine_cycl
 from servo_energy.plant_record import load_plant
 from servo_energy.regeneration import BusModel, cycle_energy
 from servo_energy.schedule import (
+    CHUNK,
     REFINED,
+    SCREEN_CELLS,
+    _blocks,
+    _cell_bus,
+    _cell_objective,
     _grid,
     _move_cost,
     fitted,
@@ -1006,7 +1011,26 @@ def test_the_screen_refuses_a_schedule_count_beyond_its_bounds() -> None:
         with pytest.raises(InputError, match=r"must be in \[1, 10000000\]"):
             screen(cycle, cycle.programmed.durations, count)
     fractions, _, size = screen(cycle, cycle.programmed.durations, 1)
-    assert size == 1 and np.all(fractions == 0.0)
+    assert size == 1 and fractions.shape == (1, len(cycle.moves)) and np.all(fractions == 0.0)
+
+
+def test_the_screen_keeps_the_best_of_every_chunk() -> None:
+    """A grid of 5000 schedules, screened 4096 at a time: the schedules kept are the 32 best of
+    the whole grid, as every fitting schedule's cells evaluated at once rank them."""
+    cycle = load_machine_cycle(CYCLE)
+    durations = cycle.programmed.durations
+    fractions, values, size = screen(cycle, durations, 5000)
+    grid = _grid(5000, len(cycle.moves), 5000)
+    assert size == len(grid) > CHUNK
+    starts, fits = place(cycle, durations, grid)
+    h = cycle.period / SCREEN_CELLS
+    blocks, holds = _blocks(cycle, durations, h)
+    lengths = np.array([len(b) for b in blocks])
+    first = np.minimum(np.rint(starts[fits] / h).astype(int), SCREEN_CELLS - lengths)
+    every = _cell_objective(cycle, _cell_bus(cycle, blocks, holds, first, SCREEN_CELLS), h)
+    best = np.argsort(every, kind="stable")[: REFINED * 8]
+    assert values == pytest.approx(every[best], rel=1e-12, abs=0.0)
+    assert np.array_equal(fractions, grid[fits][best])
 
 
 @pytest.mark.parametrize("supply", ["rectifier", "regenerative"])
