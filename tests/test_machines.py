@@ -882,9 +882,10 @@ def test_an_axis_makes_its_moves_in_order(tmp_path: Path) -> None:
         load_machine_cycle(path)
 
 
-def test_place_spans_each_moves_allowed_range() -> None:
+def test_place_spans_each_moves_allowed_range(tmp_path: Path) -> None:
     """Fractions 0 start every move as early as it may, 1 as late; both keep every rule, and
     moving one fraction from 0 to 1 moves its start by its whole slack."""
+    assert_earliest_and_latest_are_tight(table_and_z_cycle(tmp_path))  # no precedence: order only
     cycle = load_machine_cycle(CYCLE)
     durations = cycle.programmed.durations
     n = len(cycle.moves)
@@ -896,8 +897,16 @@ def test_place_spans_each_moves_allowed_range() -> None:
     assert np.all(late >= early - 1e-12)
     # z_place_down as early as it may: 0.3 s before the later of x_out (0.8 s) and y_out (0.6 s)
     assert early[2] == pytest.approx(0.8 - 0.3)
-    for k in range(n):  # each as early (late) as it may: 1 us earlier (later) breaks a rule
-        for starts, shift in ((early, -1e-6), (late, 1e-6)):
+    assert_earliest_and_latest_are_tight(cycle)
+
+
+def assert_earliest_and_latest_are_tight(cycle: MachineCycle) -> None:
+    """Fractions 0 (1) start each move as early (late) as it may: 1 us earlier (later) breaks a rule."""
+    durations = cycle.programmed.durations
+    for fraction, shift in ((0.0, -1e-6), (1.0, 1e-6)):
+        starts, fits = place(cycle, durations, np.full(len(cycle.moves), fraction))
+        assert bool(fits)
+        for k in range(len(cycle.moves)):
             moved = starts.copy()
             moved[k] += shift
             assert not bool(cycle.feasible(Schedule(moved, durations))), (cycle.moves[k].name, shift)
