@@ -52,7 +52,7 @@ def one_axis_cycle(
     capacitance: float, profile: str, scale: float = 1.0, supply: str = "rectifier"
 ) -> tuple[MachineCycle, Schedule]:
     """The gantry cycle's X moves alone (out and back, nothing they follow), ``scale`` times as
-    long, planned by ``profile``, on a ``supply`` bus of ``capacitance`` F; Y and Z hold still."""
+    far, planned by ``profile``, on a ``supply`` bus of ``capacitance`` F; Y and Z hold still."""
     cycle, _ = random_cycle(1, capacitance, supply)
     moves = tuple(
         replace(m, after=(), profile=profile, distance=scale * m.distance) for m in cycle.moves if m.axis == 0

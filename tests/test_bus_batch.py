@@ -167,8 +167,9 @@ def test_the_scan_runs_cycle_after_cycle_until_every_schedule_has_settled() -> N
     capacitor, from empty. The first returns 1 J and takes 0.9 J: it gains 0.1 J a cycle until the
     return fills it, about 20 cycles on, then starts each cycle at 3 - 0.9 = 2.1 J and burns
     0.1 J. The second takes 0.5 J and returns 0.2 J: settled from its second cycle, at 0.2 J with
-    0.3 J from the grid. (Each machine axis's cycle settles by its second; a cycle returning more
-    than it takes needs an external source, and shows whether the scan waits for the slowest.)"""
+    0.3 J from the grid. (A passive machine's cycle settles by its second period; a cycle
+    returning more than it takes needs an external source, and shows whether the scan waits for
+    the slowest.)"""
     for rows in ([0, 1], [0]):  # the second: every schedule still changing after its second cycle
         grid, chopper, start, before = _scan(np.array([[-1.0, 0.9], [0.5, -0.2]])[rows], 3.0)
         assert grid == pytest.approx([0.0, 0.3][: len(rows)], rel=1e-12, abs=0.0)

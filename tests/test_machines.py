@@ -357,7 +357,7 @@ def test_the_chopper_peak_where_a_deceleration_fills_the_capacitor_from_below_ha
     [(0.005, 5e-5, "rectifier"), (0.005, 5e-5, "regenerative"), (0.6, 1e-6, "rectifier")],
 )
 def test_the_peaks_in_pieces_of_under_a_joule(scale: float, capacitance: float, supply: str) -> None:
-    """X alone moving 1.25 mm (the largest grid power in a piece of under 1 J: Y and Z's 14 W of
+    """X alone moving 1.25 mm (the largest grid power in a piece of under 1 J: Y and Z's 14 W or so of
     holding over a short segment) or 0.15 m onto 1 uF (each piece the chopper burns under 1 J):
     the peaks, against the fine simulation and the vectorised form. A piece counts by its sign,
     whatever its size."""
@@ -883,8 +883,8 @@ def test_an_axis_makes_its_moves_in_order(tmp_path: Path) -> None:
 
 
 def test_place_spans_each_moves_allowed_range(tmp_path: Path) -> None:
-    """Fractions 0 start every move as early as it may, 1 as late; both keep every rule, and
-    moving one fraction from 0 to 1 moves its start by its whole slack."""
+    """Fractions 0 start every move as early as it may, 1 as late: both keep every rule, and
+    each move 1 us earlier (later) breaks one, on the gantry and on a cycle without precedence."""
     assert_earliest_and_latest_are_tight(table_and_z_cycle(tmp_path))  # no precedence: order only
     cycle = load_machine_cycle(CYCLE)
     durations = cycle.programmed.durations
