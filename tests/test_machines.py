@@ -886,6 +886,8 @@ def test_place_spans_each_moves_allowed_range(tmp_path: Path) -> None:
     """Fractions 0 start every move as early as it may, 1 as late: both keep every rule, and
     each move 1 us earlier (later) breaks one, on the gantry and on a cycle without precedence."""
     assert_earliest_and_latest_are_tight(table_and_z_cycle(tmp_path))  # no precedence: order only
+    steps = tuple((f"t_{k}", "t", "cycloidal", 0.5 if k < 2 else -0.5, 1.0 * k) for k in range(4))
+    assert_earliest_and_latest_are_tight(table_and_z_cycle(tmp_path, steps, 0.6))  # four in order
     cycle = load_machine_cycle(CYCLE)
     durations = cycle.programmed.durations
     n = len(cycle.moves)
@@ -1063,9 +1065,23 @@ def test_the_screen_of_a_regenerative_supply(tmp_path: Path) -> None:
         assert value == pytest.approx(bus_cycle(cycle, Schedule(starts, schedule.durations)).grid, rel=3e-3)
 
 
-def table_and_z_cycle(tmp_path: Path) -> MachineCycle:
+PlannedMoves = tuple[tuple[str, str, str, float, float], ...]  # name, axis, law, distance (rad, m), start (s)
+TABLE_AND_Z_MOVES: PlannedMoves = (
+    ("t_out", "t", "cycloidal", 1.0, 0.0),
+    ("z_down", "z", "trapezoidal", -0.2, 1.2),
+    ("t_back", "t", "cycloidal", -1.0, 2.4),
+    ("z_up", "z", "trapezoidal", 0.2, 2.6),
+)
+
+
+def table_and_z_cycle(
+    tmp_path: Path,
+    moves: tuple[tuple[str, str, str, float, float], ...] = TABLE_AND_Z_MOVES,
+    duration: float = 1.2,
+) -> MachineCycle:
     """An index table (its gravity depends on its angle: it holds differently at 0 and 1 rad)
-    turning out and back beside Z lowering and lifting, each move free in [1.2, 1.5] s."""
+    beside Z, in a 4 s cycle: by default turning out and back while Z lowers and lifts; each move
+    ``duration`` s, free up to 0.3 s longer, none following another."""
     plants = ROOT / "plants"
     machine = tmp_path / "table_machine.toml"
     machine.write_text(
@@ -1075,17 +1091,11 @@ def table_and_z_cycle(tmp_path: Path) -> MachineCycle:
         "[dc_bus]\nsupply_voltage = 540.0\ncapacitance = 5.5e-4\n"
         "chopper_on = 673.0\nchopper_resistance = 20.0\n"
     )
-    moves = (
-        ("t_out", "t", "cycloidal", 1.0, 0.0),
-        ("z_down", "z", "trapezoidal", -0.2, 1.2),
-        ("t_back", "t", "cycloidal", -1.0, 2.4),
-        ("z_up", "z", "trapezoidal", 0.2, 2.6),
-    )
     text = f'name = "table"\nmachine = "{machine}"\nperiod = 4.0\n'
     for name, axis, profile, distance, start in moves:
         text += (
             f'[[move]]\nname = "{name}"\naxis = "{axis}"\nprofile = "{profile}"\ndistance = {distance}\n'
-            f"duration = 1.2\nbounds = [1.2, 1.5]\nstart = {start}\n"
+            f"duration = {duration}\nbounds = [{duration}, {duration + 0.3}]\nstart = {start}\n"
         )
     path = tmp_path / "table_cycle.toml"
     path.write_text(text)
