@@ -9,6 +9,7 @@ import numpy as np
 
 from servo_energy.machine import MachineBus
 from servo_energy.machine_cycle import MachineCycle, Schedule, load_machine_cycle
+from servo_energy.plant import Plant
 from servo_energy.schedule import place, shortest_durations
 
 CYCLE = Path(__file__).resolve().parents[1] / "scenarios" / "gantry_pick_place.toml"
@@ -59,3 +60,10 @@ def one_axis_cycle(
     )
     cycle = replace(cycle, moves=moves)
     return cycle, cycle.programmed
+
+
+def with_axis_plant(cycle: MachineCycle, index: int, plant: Plant) -> MachineCycle:
+    """``cycle`` with machine axis ``index`` on ``plant``."""
+    axes = list(cycle.machine.axes)
+    axes[index] = replace(axes[index], plant=plant)
+    return cycle.with_machine(replace(cycle.machine, axes=tuple(axes)))

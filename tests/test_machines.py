@@ -23,7 +23,7 @@ from scipy.integrate import quad
 
 import servo_energy.bus_batch as bus_batch_module
 import servo_energy.bus_cycle as bus_cycle_module
-from machine_cases import CYCLE, one_axis_cycle, random_cycle, with_profile
+from machine_cases import CYCLE, one_axis_cycle, random_cycle, with_axis_plant, with_profile
 from servo_energy.bus_batch import bus_cycles
 from servo_energy.bus_cycle import (
     AxisTimeline,
@@ -55,6 +55,7 @@ from servo_energy.schedule import (
     _cell_objective,
     _grid,
     _move_cost,
+    _start_cells,
     fitted,
     optimise_schedule,
     own_optimum,
@@ -239,9 +240,7 @@ def with_unbalanced_axis(index: int, distances: tuple[float, ...]) -> tuple[Mach
         transmission=replace(table.transmission, ratio=1.0, efficiency=1.0),
         load=replace(table.load, mass_or_inertia=1e-3),
     )
-    axes = list(cycle.machine.axes)
-    axes[index] = replace(axes[index], plant=plant)
-    cycle = cycle.with_machine(replace(cycle.machine, axes=tuple(axes)))
+    cycle = with_axis_plant(cycle, index, plant)
     turns = iter(distances)
     moves = tuple(replace(move, distance=next(turns)) if move.axis == index else move for move in cycle.moves)
     return replace(cycle, moves=moves), schedule
@@ -266,10 +265,8 @@ def very_viscous_optimal(viscous: float) -> tuple[MachineCycle, Schedule]:
     in the hundreds, where evaluating its scaled exponentials leaves noise of about 1e-12 of
     ``P`` on the segments at the move's ends."""
     cycle, schedule = random_cycle(1, 2e-4)
-    axes = list(cycle.machine.axes)
-    friction = replace(axes[1].plant.friction, viscous=viscous)
-    axes[1] = replace(axes[1], plant=replace(axes[1].plant, friction=friction))
-    cycle = cycle.with_machine(replace(cycle.machine, axes=tuple(axes)))
+    y = cycle.machine.axes[1].plant
+    cycle = with_axis_plant(cycle, 1, replace(y, friction=replace(y.friction, viscous=viscous)))
     return with_profile(cycle, "optimal", axis=1), schedule
 
 
@@ -524,10 +521,8 @@ def test_the_optimiser_beats_brute_force(tmp_path: Path) -> None:
 def with_rated_torque(cycle: MachineCycle, axis: str, rated: float) -> MachineCycle:
     """``cycle`` with ``axis``'s motor rated ``rated`` N m (RMS)."""
     index = cycle.machine.index(axis)
-    axes = list(cycle.machine.axes)
-    motor = replace(axes[index].plant.motor, rated_torque=rated)
-    axes[index] = replace(axes[index], plant=replace(axes[index].plant, motor=motor))
-    return cycle.with_machine(replace(cycle.machine, axes=tuple(axes)))
+    plant = cycle.machine.axes[index].plant
+    return with_axis_plant(cycle, index, replace(plant, motor=replace(plant.motor, rated_torque=rated)))
 
 
 def test_a_rated_torque_the_schedule_would_exceed_is_kept(tmp_path: Path) -> None:
@@ -1036,8 +1031,7 @@ def test_the_screen_keeps_the_best_of_every_chunk() -> None:
     starts, fits = place(cycle, durations, grid)
     h = cycle.period / SCREEN_CELLS
     blocks, holds = _blocks(cycle, durations, h)
-    lengths = np.array([len(b) for b in blocks])
-    first = np.minimum(np.rint(starts[fits] / h).astype(int), SCREEN_CELLS - lengths)
+    first = _start_cells(starts[fits], h, SCREEN_CELLS, blocks)
     every = _cell_objective(cycle, _cell_bus(cycle, blocks, holds, first, SCREEN_CELLS), h)
     best = np.argsort(every, kind="stable")[: REFINED * 8]
     assert values == pytest.approx(every[best], rel=1e-12, abs=0.0)

@@ -19,9 +19,9 @@ interpolant on ``NODES`` first-kind nodes, halved until its last coefficients fa
 ``TAIL`` of the largest power (exact for the polynomial laws; converged for the cycloid's
 trigonometric terms and the optimal law's ``sinh``) or to the rounding noise of ``P`` itself
 (:func:`unconverged`).  Its real roots (companion-matrix eigenvalues) cut it into pieces of one
-sign, integrated by the interpolant's antiderivative; the
-capacitor's level is a running sum over those pieces, clipped at empty and full, and the instants
-it empties or fills are roots of the antiderivative (safeguarded Newton).  The peak grid power is
+sign, integrated by the interpolant's antiderivative; the capacitor's level is a running sum over
+those pieces, clipped at empty and full, and the instants it empties or fills are roots of the
+antiderivative (safeguarded Newton).  The peak grid power is
 the interpolant's largest value where the rectifier supplies.
 """
 

@@ -286,7 +286,6 @@ def screen(
         raise InputError("schedules", max_schedules, f"must be in [1, {MAX_SCHEDULES}]")
     n, h = len(cycle.moves), cycle.period / cells
     blocks, holds = _blocks(cycle, durations, h)
-    lengths = np.array([len(b) for b in blocks])
     fractions = _grid(max_schedules, n, max_schedules)
     best_f, best_value = np.empty((0, n)), np.empty(0)
     for begin in range(0, len(fractions), CHUNK):
@@ -295,12 +294,20 @@ def screen(
         part, starts = part[fits], starts[fits]
         if not len(part):
             continue
-        first = np.minimum(np.rint(starts / h).astype(int), cells - lengths)
+        first = _start_cells(starts, h, cells, blocks)
         value = _cell_objective(cycle, _cell_bus(cycle, blocks, holds, first, cells), h)
         merged_f, merged_v = np.concatenate([best_f, part]), np.concatenate([best_value, value])
         keep = np.argsort(merged_v, kind="stable")[: REFINED * 8]
         best_f, best_value = merged_f[keep], merged_v[keep]
     return best_f, best_value, len(fractions)
+
+
+def _start_cells(starts: FloatArray, h: float, cells: int, blocks: list[FloatArray]) -> np.ndarray:
+    """Each move's start cell (schedules, moves): its start (s) rounded to a cell of ``h`` s, no
+    later than its block (:func:`_blocks`) allows within the ``cells`` of the period."""
+    lengths = np.array([len(block) for block in blocks])
+    first: np.ndarray = np.minimum(np.rint(starts / h).astype(int), cells - lengths)
+    return first
 
 
 def _cell_bus(
