@@ -1,0 +1,207 @@
+"""The references a motion gives: a machine axis's moves (``AxisMotion``, the AxisSchedule
+FMU's) and the paper's round trip (``Cycle``, the TrajectoryPlanner FMU's).
+
+Checked against the moves themselves: inside a move the law from its origin in its direction,
+between moves the axis holding where it stopped, the position the integral of the speed and the
+speed the integral of the acceleration, the periods repeating and the motion finished after the
+last; a round trip as the motion of its two moves; its sampler as the motion; every mistake
+refused by name.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from conftest import PLANTS
+from machine_cases import random_cycle, with_profile
+from servo_energy.bus_cycle import PlacedMove, placed_moves
+from servo_energy.coefficients import round_trip
+from servo_energy.cycle import CycleSampler, CycleSettings, plan_cycle
+from servo_energy.errors import InputError
+from servo_energy.laws import get_law
+from servo_energy.machine_motion import AxisMotion
+from servo_energy.optimize import optimize
+from servo_energy.plant_record import load_plant
+
+CYCLES = 2
+
+
+def gantry_motions(seed: int) -> list[tuple[list[PlacedMove], AxisMotion]]:
+    """Each axis of a random gantry schedule, Y cycloidal and Z optimal: its placed moves and its
+    motion over two periods."""
+    cycle, schedule = random_cycle(seed, 1e-3)
+    cycle = with_profile(with_profile(cycle, "cycloidal", axis=1), "optimal", axis=2)
+    placed = placed_moves(cycle, schedule)
+    motions = []
+    for axis in range(len(cycle.machine.axes)):
+        moves = [p for p, m in zip(placed, cycle.moves, strict=True) if m.axis == axis]
+        motions.append((moves, AxisMotion.of(moves[::-1], cycle.period, CYCLES)))
+    return motions
+
+
+def cumulative_trapezoid(values: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """``int_{t_0}^{t_i} values dt`` by the trapezoidal rule, from 0."""
+    return np.concatenate([[0.0], np.cumsum(0.5 * (values[1:] + values[:-1]) * np.diff(times))])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_inside_a_move_the_axis_follows_its_law_from_its_origin(seed: int) -> None:
+    """Just after its start, at 1/4, 1/2, 3/4 and just before its end, in both periods:
+    ``q = q_j + d_j q*_j``, ``v = d_j v*_j``, ``a = d_j a*_j``, the moves given in reverse order."""
+    for moves, motion in gantry_motions(seed):
+        for placed in moves:
+            local = np.array([1e-6, 0.25, 0.5, 0.75, 1.0 - 1e-6]) * float(placed.move.duration)
+            kin = placed.move.at_time(local)
+            for period in range(CYCLES):
+                q, v, a, finished = motion.at_times(period * motion.period + placed.start + local)
+                assert q == pytest.approx(placed.origin + placed.direction * kin.q, rel=1e-12, abs=1e-12)
+                assert v == pytest.approx(placed.direction * kin.v, rel=1e-12, abs=1e-12)
+                assert a == pytest.approx(placed.direction * kin.a, rel=1e-12, abs=1e-12)
+                assert not finished.any()
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_between_moves_the_axis_holds_where_it_stopped(seed: int) -> None:
+    """Before the first move at 0, after each move at its end ``q_j + d_j |L_j|``, at rest."""
+    for moves, motion in gantry_motions(seed):
+        ends = [0.0, *(p.start + float(p.move.duration) for p in moves)]
+        starts = [p.start for p in moves] + [motion.period]
+        stops = [0.0, *(p.origin + p.direction * float(p.move.distance) for p in moves)]
+        for end, start, stop in zip(ends, starts, stops, strict=True):
+            times = np.linspace(end, start, 7)[1:-1]
+            q, v, a, _ = motion.at_times(np.concatenate([times, times + motion.period]))
+            assert q == pytest.approx(stop, rel=0, abs=1e-12)
+            assert not v.any() and not a.any()
+        assert stops[-1] == pytest.approx(0.0, abs=1e-12)  # the axis returns to 0
+
+
+def test_the_position_is_the_integral_of_the_speed_and_the_speed_of_the_acceleration() -> None:
+    """On 400 000 samples over both periods: ``q(t) = int v dt`` to 1e-8 of the largest q (v is
+    continuous); ``v(t) = int a dt`` to a few samples' worth of the largest a, ``4 h max|a|`` (the
+    trapezoid's acceleration jumps, and the rule errs by up to half a step at each)."""
+    for _, motion in gantry_motions(3):
+        times = np.linspace(0.0, motion.duration, 400_001)[:-1]
+        q, v, a, _ = motion.at_times(times)
+        assert np.abs(cumulative_trapezoid(v, times) - q).max() <= 1e-8 * np.abs(q).max()
+        h = times[1] - times[0]
+        assert np.abs(cumulative_trapezoid(a, times) - v).max() <= 4.0 * h * np.abs(a).max()
+
+
+def test_the_motion_finishes_after_its_periods_at_rest_at_zero() -> None:
+    """Every period the same; from ``cycles * period`` on finished with ``q = v = a = 0``; the
+    scalar ``at_time`` as the vectorised one."""
+    for moves, motion in gantry_motions(4):
+        assert motion.duration == CYCLES * motion.period
+        inside = moves[0].start + 0.5 * float(moves[0].move.duration)
+        q, v, a, finished = motion.at_times(np.array([inside, inside + motion.period]))
+        assert (
+            q[1] == pytest.approx(q[0], rel=1e-12) and v[1] == pytest.approx(v[0], rel=1e-12) and v[0] != 0.0
+        )
+        assert not finished.any()
+        late = motion.duration + np.array([0.0, inside, 3.0 * motion.period])
+        q, v, a, finished = motion.at_times(late)
+        assert finished.all() and not q.any() and not v.any() and not a.any()
+        just_before = np.nextafter(motion.duration, 0.0)
+        assert motion.at_time(just_before)[3] is False
+        assert motion.at_time(inside) == tuple(x[0].item() for x in motion.at_times(np.array([inside])))
+
+
+def test_moves_that_overlap_or_overrun_the_period_are_refused_by_name() -> None:
+    """A move starting before the one it follows ends, a period shorter than the last move's
+    end, fewer than one cycle: an InputError naming the field; within 1e-12 of the period, kept."""
+    moves, motion = gantry_motions(0)[0]
+    first, second = moves[0], moves[1]
+    tolerance = 1e-12 * motion.period
+    early = replace(second, start=first.end - 2.0 * tolerance)
+    with pytest.raises(InputError, match=r"^move2\.start = .*must be >= .* s \(the move before ends\)"):
+        AxisMotion.of([first, early], motion.period, 1)
+    AxisMotion.of([first, replace(second, start=first.end - 0.5 * tolerance)], motion.period, 1)
+    last_end = moves[-1].end
+    with pytest.raises(InputError, match=r"^period = .*must be >= .* s: the last move's end"):
+        AxisMotion.of(moves, last_end * (1.0 - 2e-12), 1)
+    AxisMotion.of(moves, last_end * (1.0 - 0.5e-12), 1)
+    with pytest.raises(InputError, match=r"^cycles = 0: must be >= 1"):
+        AxisMotion.of(moves, motion.period, 0)
+
+
+ROUND_TRIPS = [
+    CycleSettings("trapezoidal", 0.25, duration=0.8, t1=0.2, t3=0.3, dwell=0.3, round_trips=2),
+    CycleSettings("trapezoidal", 0.25, duration=0.8, t1=0.2, dwell=0.0, round_trips=3),
+    CycleSettings("poly345", 0.4, duration=1.1, dwell=0.2, round_trips=2),
+    CycleSettings("cycloidal", 0.4, duration=1.1, t1=0.3, dwell=0.2, round_trips=2),
+    CycleSettings("optimal", 0.25, timing="T", dwell=0.1, round_trips=2),
+]
+
+
+@pytest.mark.parametrize("settings", ROUND_TRIPS, ids=lambda s: f"{s.profile}-{s.dwell}-{s.round_trips}")
+def test_a_round_trip_is_the_motion_of_its_two_moves(settings: CycleSettings) -> None:
+    """``Cycle`` equals ``AxisMotion`` of the move from 0 at 0 and its return from L at T + dwell
+    over ``2 (T + dwell)``, at 20 000 random times up to beyond its end (1e-12)."""
+    cycle = plan_cycle(settings, load_plant(PLANTS / "cartesian_axis.toml").axis())
+    move, lead = cycle.move, float(cycle.move.duration) + cycle.dwell
+    assert cycle.period == 2.0 * lead and cycle.duration == settings.round_trips * cycle.period
+    there_and_back = [PlacedMove(move, 1, 0.0, 0.0), PlacedMove(move, -1, float(move.distance), lead)]
+    motion = AxisMotion.of(there_and_back, cycle.period, settings.round_trips)
+    times = np.random.default_rng(5).uniform(0.0, 1.2 * cycle.duration, 20_000)
+    for got, expected in zip(cycle.at_times(times), motion.at_times(times), strict=True):
+        assert got == pytest.approx(expected, rel=1e-12, abs=1e-12)
+    assert cycle.at_time(float(times[0])) == tuple(x[0].item() for x in cycle.at_times(times[:1]))
+
+
+def test_a_given_round_trip_keeps_its_times_and_an_optimised_one_is_the_optimum() -> None:
+    """Given: T, t1 and t3 as set (t3 = 0: as t1; none for a law without ramps). Optimised: the
+    move ``optimize`` finds for the same mode (t1_ratio for "T", duration for "t1"), in floats."""
+    axis = load_plant(PLANTS / "cartesian_axis.toml").axis()
+    given = plan_cycle(ROUND_TRIPS[0], axis).move
+    assert (given.duration, given.t1, given.t3) == (0.8, 0.2, 0.3)
+    assert (plan_cycle(ROUND_TRIPS[1], axis).move.t1, plan_cycle(ROUND_TRIPS[1], axis).move.t3) == (0.2, 0.2)
+    assert plan_cycle(ROUND_TRIPS[2], axis).move.t1 is None
+    law = get_law("trapezoidal", round_trip(axis))
+    for timing, extra in (("T", {"t1_ratio": 0.25}), ("t1", {"duration": 1.3}), ("both", {})):
+        settings = CycleSettings("trapezoidal", 0.25, duration=1.3, t1_ratio=0.25, timing=timing, dwell=0.2)
+        move = plan_cycle(settings, axis).move
+        best = optimize(axis, law, 0.25, timing, constrained=False, dwell=0.2, **extra).move
+        for field in ("duration", "t1", "t3"):
+            assert type(getattr(move, field)) is float
+            assert getattr(move, field) == pytest.approx(float(getattr(best, field)), rel=1e-12)
+    polynomial = plan_cycle(CycleSettings("poly345", 0.25, timing="T", dwell=0.2), axis).move
+    assert polynomial.t1 is None and polynomial.duration == pytest.approx(
+        float(
+            optimize(axis, get_law("poly345", round_trip(axis)), 0.25, "T", constrained=False).move.duration
+        ),
+        rel=1e-12,
+    )
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "reason"),
+    [
+        ("timing", "fast", "must be one of given, T, t1, both"),
+        ("round_trips", 0, "must be >= 1"),
+        ("dwell", -0.1, "must be >= 0 s"),
+        ("dwell", float("nan"), "must be >= 0 s"),
+        ("dwell", float("inf"), "must be >= 0 s"),
+    ],
+)
+def test_a_round_trip_refuses_a_bad_setting_by_name(field: str, value: object, reason: str) -> None:
+    """An InputError naming the field, its value and the rule."""
+    settings = replace(CycleSettings("trapezoidal", 0.25, duration=0.8, t1=0.2), **{field: value})
+    with pytest.raises(InputError) as refused:
+        plan_cycle(settings, load_plant(PLANTS / "cartesian_axis.toml").axis())
+    assert refused.value.field == field and refused.value.reason.startswith(reason)
+
+
+def test_the_sampler_gives_the_motion_across_its_blocks_and_when_the_grid_changes() -> None:
+    """``sample(t, step)`` equals ``at_time(t)`` over three blocks of 1 ms steps, after a jump back
+    in time, off the grid, and on a new step (the move's phases off the grids: its acceleration
+    jumps there, and the sampler's times are rounded apart from these)."""
+    settings = CycleSettings("trapezoidal", 0.25, duration=0.8137, t1=0.2113, t3=0.2971, dwell=0.3011)
+    cycle = plan_cycle(settings, load_plant(PLANTS / "cartesian_axis.toml").axis())
+    sampler = CycleSampler(cycle, block=1024)
+    times = [n * 1e-3 for n in range(3000)] + [0.5, 0.5004, 0.7] + [0.7 + n * 2.5e-4 for n in range(1, 2000)]
+    steps = [1e-3] * 3000 + [1e-3] * 3 + [2.5e-4] * 1999
+    for t, step in zip(times, steps, strict=True):
+        assert sampler.sample(t, step) == pytest.approx(cycle.at_time(t), rel=1e-12, abs=1e-12)
