@@ -110,19 +110,27 @@ def test_the_motion_finishes_after_its_periods_at_rest_at_zero() -> None:
 
 
 def test_moves_that_overlap_or_overrun_the_period_are_refused_by_name() -> None:
-    """A move starting before the one it follows ends, a period shorter than the last move's
-    end, fewer than one cycle: an InputError naming the field; within 1e-12 of the period, kept."""
-    moves, motion = gantry_motions(0)[0]
-    first, second = moves[0], moves[1]
+    """A move starting before 0 or before the one it follows ends (Z's third), a period shorter
+    than the last move's end (one of 4.8 s, one under 1 s), fewer than one cycle: an InputError
+    naming the field; within 1e-12 of the period, kept."""
+    moves, motion = gantry_motions(0)[2]
+    assert len(moves) == 4
     tolerance = 1e-12 * motion.period
-    early = replace(second, start=first.end - 2.0 * tolerance)
-    with pytest.raises(InputError, match=r"^move2\.start = .*must be >= .* s \(the move before ends\)"):
-        AxisMotion.of([first, early], motion.period, 1)
-    AxisMotion.of([first, replace(second, start=first.end - 0.5 * tolerance)], motion.period, 1)
-    last_end = moves[-1].end
-    with pytest.raises(InputError, match=r"^period = .*must be >= .* s: the last move's end"):
-        AxisMotion.of(moves, last_end * (1.0 - 2e-12), 1)
-    AxisMotion.of(moves, last_end * (1.0 - 0.5e-12), 1)
+    with pytest.raises(
+        InputError, match=r"^move1\.start = -1e-09: must be >= 0\.0 s \(the move before ends\)"
+    ):
+        AxisMotion.of([replace(moves[0], start=-1e-9)], motion.period, 1)
+    early = [*moves[:2], replace(moves[2], start=moves[1].end - 2.0 * tolerance), moves[3]]
+    with pytest.raises(InputError, match=r"^move3\.start = .*must be >= .* s \(the move before ends\)"):
+        AxisMotion.of(early, motion.period, 1)
+    AxisMotion.of([*moves[:2], replace(moves[2], start=moves[1].end - 0.5 * tolerance)], motion.period, 1)
+    alone = replace(moves[0], start=0.0)
+    for last in (moves, [alone]):
+        end = last[-1].end
+        with pytest.raises(InputError, match=r"^period = .*must be >= .* s: the last move's end"):
+            AxisMotion.of(last, end * (1.0 - 2e-12), 1)
+        AxisMotion.of(last, end * (1.0 - 0.5e-12), 1)
+    assert alone.end < 1.0 < moves[-1].end
     with pytest.raises(InputError, match=r"^cycles = 0: must be >= 1"):
         AxisMotion.of(moves, motion.period, 0)
 

@@ -65,14 +65,12 @@ class AxisMotion:
         """``(q_ref, v_ref, a_ref, finished)`` at the times ``times`` (s), vectorised."""
         tau = times - np.floor(times / self.period) * self.period
         q, v, a = np.zeros_like(tau), np.zeros_like(tau), np.zeros_like(tau)
-        for placed in self.moves:
-            after = tau >= placed.end
-            q = np.where(after, placed.origin + placed.direction * float(placed.move.distance), q)
-            inside = (tau >= placed.start) & ~after
-            kin = placed.move.at_time(np.where(inside, tau - placed.start, 0.0))
-            q = np.where(inside, placed.origin + placed.direction * kin.q, q)
-            v = np.where(inside, placed.direction * kin.v, v)
-            a = np.where(inside, placed.direction * kin.a, a)
+        for placed in self.moves:  # a later move's references replace an earlier one's
+            started = tau >= placed.start
+            kin = placed.move.at_time(np.where(started, tau - placed.start, 0.0))  # after T: L, 0, 0
+            q = np.where(started, placed.origin + placed.direction * kin.q, q)
+            v = np.where(started, placed.direction * kin.v, v)
+            a = np.where(started, placed.direction * kin.a, a)
         finished = times >= self.duration
         return np.where(finished, 0.0, q), np.where(finished, 0.0, v), np.where(finished, 0.0, a), finished
 
