@@ -198,17 +198,22 @@ def test_the_vectorised_closed_form_equals_it_schedule_by_schedule(
     assert_batch_equals_single(with_profile(cycle, profile), schedule, np.random.default_rng(seed), 12)
 
 
-def test_the_vectorised_closed_form_of_a_regenerative_machine_read_from_its_file(tmp_path: Path) -> None:
-    """The supply's kind as a file gives it (a string parsed from TOML, not the literal)."""
+def regenerative_from_file(tmp_path: Path, seed: int) -> tuple[MachineCycle, Schedule]:
+    """``random_cycle(seed, 5.5e-4)`` on the gantry with a regenerative supply (efficiency 0.9)
+    read from its file: the supply's kind a string parsed from TOML, not the literal."""
     path = tmp_path / "machine.toml"
     path.write_text(
         _gantry_text(tmp_path).replace(
             'supply = "rectifier"', 'supply = "regenerative"\nsupply_efficiency = 0.9'
         )
     )
-    cycle, schedule = random_cycle(8, 5.5e-4)
-    cycle = with_profile(cycle.with_machine(load_machine(path)), "cycloidal")
-    assert_batch_equals_single(cycle, schedule, np.random.default_rng(8), 6)
+    cycle, schedule = random_cycle(seed, 5.5e-4)
+    return cycle.with_machine(load_machine(path)), schedule
+
+
+def test_the_vectorised_closed_form_of_a_regenerative_machine_read_from_its_file(tmp_path: Path) -> None:
+    cycle, schedule = regenerative_from_file(tmp_path, 8)
+    assert_batch_equals_single(with_profile(cycle, "cycloidal"), schedule, np.random.default_rng(8), 6)
 
 
 def assert_batch_equals_single(
@@ -492,13 +497,30 @@ def test_a_saving_against_nothing_is_zero_percent(tmp_path: Path) -> None:
     assert saving["percent"] == 0.0 and saving["kWh_per_year"] == 0.0
 
 
-def test_the_screen_agrees_with_the_exact_closed_form(tmp_path: Path) -> None:
-    cycle = small_cycle(tmp_path)
+@pytest.mark.parametrize(("objective", "tolerance"), [("grid", 2e-3), ("chopper", 5e-3)])
+def test_the_screen_agrees_with_the_exact_closed_form(
+    tmp_path: Path, objective: str, tolerance: float
+) -> None:
+    """The screen's five best of the small cycle against the exact form, its objective read from
+    the file (the chopper's within 5e-3: about 100 J burnt, the screen 2.8e-3 under it)."""
+    cycle = small_cycle(tmp_path, objective)
     durations = cycle.programmed.durations
     fractions, values, _ = screen(cycle, durations, 4096, cells=2048)
     for f, value in zip(fractions[:5], values[:5], strict=True):
         starts, _ = place(cycle, durations, f)
-        assert value == pytest.approx(bus_cycle(cycle, Schedule(starts, durations)).grid, rel=2e-3)
+        exact = bus_cycle(cycle, Schedule(starts, durations)).objective(objective)
+        assert value == pytest.approx(exact, rel=tolerance, abs=0.0)
+
+
+def test_the_screen_holds_an_unbalanced_axis_where_each_move_leaves_it() -> None:
+    """Z unbalanced, stopping at -3, -2 and -4 rad, each stop with its own holding power: the
+    screen's five best against the exact form within 1e-4 (they agree to 1.3e-5)."""
+    cycle, schedule = with_unbalanced_axis(2, (-3.0, 1.0, -2.0, 4.0))
+    fractions, values, _ = screen(cycle, schedule.durations, 2048, cells=2048)
+    for f, value in zip(fractions[:5], values[:5], strict=True):
+        starts, _ = place(cycle, schedule.durations, f)
+        exact = bus_cycle(cycle, Schedule(starts, schedule.durations)).grid
+        assert value == pytest.approx(exact, rel=1e-4, abs=0.0)
 
 
 def test_the_optimiser_beats_brute_force(tmp_path: Path) -> None:
@@ -1052,7 +1074,8 @@ def test_the_screens_peak_power(supply: str) -> None:
 
 
 def test_the_screen_of_a_regenerative_supply(tmp_path: Path) -> None:
-    cycle, schedule = random_cycle(7, 5.5e-4, supply="regenerative")
+    """Read from its file (efficiency 0.9): the screen's three best against the exact form."""
+    cycle, schedule = regenerative_from_file(tmp_path, 7)
     fractions, values, _ = screen(cycle, schedule.durations, 2048, cells=2048)
     for f, value in zip(fractions[:3], values[:3], strict=True):
         starts, _ = place(cycle, schedule.durations, f)
