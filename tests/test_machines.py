@@ -13,6 +13,7 @@ import json
 import math
 import subprocess
 import sys
+import tomllib
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
@@ -23,10 +24,12 @@ from scipy.integrate import quad
 
 import servo_energy.bus_batch as bus_batch_module
 import servo_energy.bus_cycle as bus_cycle_module
+import servo_energy.schedule as schedule_module
 from machine_cases import CYCLE, one_axis_cycle, random_cycle, with_axis_plant, with_profile
 from servo_energy.bus_batch import bus_cycles
 from servo_energy.bus_cycle import (
     AxisTimeline,
+    BusCycle,
     PlacedMove,
     bus_cycle,
     bus_power,
@@ -523,8 +526,10 @@ def test_the_screen_holds_an_unbalanced_axis_where_each_move_leaves_it() -> None
         assert value == pytest.approx(exact, rel=1e-4, abs=0.0)
 
 
-def test_the_optimiser_beats_brute_force(tmp_path: Path) -> None:
-    """On a grid brute force evaluates exactly, the optimiser's schedule is at least as good."""
+def test_the_optimiser_beats_brute_force(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """On a grid brute force evaluates exactly, the optimiser's schedule is at least as good; the
+    exact evaluations it reports are the bus closed forms it ran (less the program's and the own
+    optimum's, counted by a wrapper around the real one)."""
     cycle = small_cycle(tmp_path)
     durations = cycle.programmed.durations
     n = len(cycle.moves)
@@ -533,7 +538,15 @@ def test_the_optimiser_beats_brute_force(tmp_path: Path) -> None:
     grid[:, : n // 2] = np.round(grid[:, : n // 2] * 4) / 4
     starts, fits = place(cycle, durations, grid)
     brute = min(bus_cycle(cycle, Schedule(s, durations)).grid for s in starts[fits])
+    closed_forms: list[Schedule] = []
+
+    def counted(cycle: MachineCycle, schedule: Schedule) -> BusCycle:
+        closed_forms.append(schedule)
+        return bus_cycle(cycle, schedule)
+
+    monkeypatch.setattr(schedule_module, "bus_cycle", counted)
     result = optimise_schedule(cycle, 4096)
+    assert result.evaluations == len(closed_forms) - 2 > 10
     assert result.scheduled.bus.grid <= brute + 1e-9
     assert result.scheduled.bus.grid <= result.programmed.bus.grid + 1e-9
     assert bool(cycle.feasible(result.scheduled.schedule))
@@ -1071,6 +1084,29 @@ def test_the_screens_peak_power(supply: str) -> None:
         starts, _ = place(cycle, schedule.durations, f)
         exact = bus_cycle(cycle, Schedule(starts, schedule.durations)).peak_grid_power
         assert 0.97 * exact <= value <= exact * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("supply", ["rectifier", "regenerative"])
+@pytest.mark.parametrize(("objective", "tolerance"), [("grid", 1e-6), ("peak", 1e-3), ("chopper", 0.0)])
+def test_the_screen_of_a_single_axis_for_every_objective(
+    supply: str, objective: str, tolerance: float
+) -> None:
+    """X alone, moving 1.25 mm on 0.5 mF (about 20 J and 13 W per cycle, nothing burnt), the
+    objective as a parsed file gives it: the screen's three best against the exact form (they
+    agree to 1.4e-7 and 4.3e-4), a chopper objective zero for every schedule; a screen of at
+    most 8 schedules keeps all its grid's 6."""
+    cycle, schedule = one_axis_cycle(5e-4, "trapezoidal", 0.005, supply)
+    cycle = cycle.with_machine(replace(cycle.machine, axes=cycle.machine.axes[:1]))
+    cycle = replace(cycle, objective=tomllib.loads(f'objective = "{objective}"')["objective"])
+    fractions, values, screened = screen(cycle, schedule.durations, 256, cells=2048)
+    assert screened == 256 and len(values) == len(fractions) == 32
+    for f, value in zip(fractions[:3], values[:3], strict=True):
+        starts, _ = place(cycle, schedule.durations, f)
+        exact = bus_cycle(cycle, Schedule(starts, schedule.durations)).objective(objective)
+        assert value == pytest.approx(exact, rel=tolerance, abs=0.0)
+        assert (exact == 0.0) == (objective == "chopper")
+    few, few_values, size = screen(cycle, schedule.durations, 8, cells=2048)  # fewer than it keeps
+    assert len(few) == len(few_values) == size == 6  # a 3 x 2 grid, every schedule fitting
 
 
 def test_the_screen_of_a_regenerative_supply(tmp_path: Path) -> None:
