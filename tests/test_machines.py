@@ -13,6 +13,7 @@ import json
 import math
 import subprocess
 import sys
+import time
 import tomllib
 from collections.abc import Callable
 from dataclasses import replace
@@ -53,6 +54,7 @@ from servo_energy.schedule import (
     CHUNK,
     REFINED,
     SCREEN_CELLS,
+    ScheduleResult,
     _blocks,
     _cell_bus,
     _cell_objective,
@@ -172,9 +174,9 @@ def test_bus_closed_form_equals_a_fine_simulation(seed: int, capacitance: float)
         assert exact.chopper > 1.0
     # the instants it empties and fills: the closed form's roots, the simulation's interpolated steps
     found = [(t, level) for t, level in exact.levels.tolist() if level in (0.0, capacity)]
-    for time, level in events:
-        nearest = min(found, key=lambda event: abs(event[0] - time) + (event[1] != level))
-        assert nearest[1] == level and nearest[0] == pytest.approx(time, abs=2e-6)
+    for instant, level in events:
+        nearest = min(found, key=lambda event: abs(event[0] - instant) + (event[1] != level))
+        assert nearest[1] == level and nearest[0] == pytest.approx(instant, abs=2e-6)
     assert len(events) > 0 or capacitance > 1e-3
 
 
@@ -529,7 +531,8 @@ def test_the_screen_holds_an_unbalanced_axis_where_each_move_leaves_it() -> None
 def test_the_optimiser_beats_brute_force(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """On a grid brute force evaluates exactly, the optimiser's schedule is at least as good; the
     exact evaluations it reports are the bus closed forms it ran (less the program's and the own
-    optimum's, counted by a wrapper around the real one)."""
+    optimum's, counted and timed by a wrapper around the real one), and the screen's and the
+    refinement's seconds it reports lie within the times between them."""
     cycle = small_cycle(tmp_path)
     durations = cycle.programmed.durations
     n = len(cycle.moves)
@@ -538,19 +541,54 @@ def test_the_optimiser_beats_brute_force(tmp_path: Path, monkeypatch: pytest.Mon
     grid[:, : n // 2] = np.round(grid[:, : n // 2] * 4) / 4
     starts, fits = place(cycle, durations, grid)
     brute = min(bus_cycle(cycle, Schedule(s, durations)).grid for s in starts[fits])
-    closed_forms: list[Schedule] = []
+    closed_forms: list[tuple[float, float]] = []  # when each began and ended (perf_counter, s)
 
     def counted(cycle: MachineCycle, schedule: Schedule) -> BusCycle:
-        closed_forms.append(schedule)
-        return bus_cycle(cycle, schedule)
+        began = time.perf_counter()
+        bus = bus_cycle(cycle, schedule)
+        closed_forms.append((began, time.perf_counter()))
+        return bus
 
     monkeypatch.setattr(schedule_module, "bus_cycle", counted)
     result = optimise_schedule(cycle, 4096)
+    ended = time.perf_counter()
     assert result.evaluations == len(closed_forms) - 2 > 10
+    # the screen runs between the own optimum's closed form and the refinement's first
+    (_, own_ended), (refine_began, _) = closed_forms[1], closed_forms[2]
+    assert 0.0 < result.screen_seconds <= refine_began - own_ended
+    assert closed_forms[-1][1] - refine_began <= result.refine_seconds <= ended - own_ended
+    assert_a_local_optimum(cycle, result)
     assert result.scheduled.bus.grid <= brute + 1e-9
     assert result.scheduled.bus.grid <= result.programmed.bus.grid + 1e-9
     assert bool(cycle.feasible(result.scheduled.schedule))
     assert within_rated_torque(cycle, result.scheduled.bus)
+
+
+def assert_a_local_optimum(cycle: MachineCycle, result: ScheduleResult) -> None:
+    """The refinement's end: no schedule one last step away (1/512 of a start fraction's range,
+    or of a free duration's ``[shortest, max]``, each coordinate and sign alone) that fits and keeps
+    the rated torques is better, exactly, by more than 1e-12."""
+    fractions, durations = result.fractions, result.scheduled.schedule.durations
+    value = result.scheduled.bus.objective(cycle.objective)
+    free = [k for k, move in enumerate(cycle.moves) if move.bounds is not None]
+    neighbours = []
+    for k in range(len(cycle.moves)):
+        for sign in (1.0, -1.0):
+            moved = fractions.copy()
+            moved[k] = min(1.0, max(0.0, moved[k] + sign / 512.0))
+            neighbours.append((moved, durations))
+    for k in free:
+        low, high = result.shortest[k], cycle.moves[k].bounds[1]  # type: ignore[index]
+        for sign in (1.0, -1.0):
+            longer = durations.copy()
+            longer[k] = min(high, max(low, longer[k] + sign * (high - low) / 512.0))
+            neighbours.append((fractions, longer))
+    for moved, lasting in neighbours:
+        starts, fits = place(cycle, lasting, moved)
+        if bool(fits):
+            neighbour = bus_cycle(cycle, Schedule(starts, lasting))
+            if within_rated_torque(cycle, neighbour):
+                assert neighbour.objective(cycle.objective) >= value * (1.0 - 1e-12)
 
 
 def with_rated_torque(cycle: MachineCycle, axis: str, rated: float) -> MachineCycle:
@@ -586,7 +624,9 @@ def test_a_rated_torque_only_longer_moves_keep_is_searched_for_from_the_own_opti
     schedule shares those durations, so none keeps it (the RMS torque over a fixed period
     depends on the durations alone); the search must take its first schedule that does."""
     cycle = load_machine_cycle(CYCLE)
-    own = optimise_schedule(cycle, 256).own_optimum.bus
+    unrated = optimise_schedule(cycle, 256)
+    assert_a_local_optimum(cycle, unrated)  # its moves' durations free too
+    own = unrated.own_optimum.bus
     y = cycle.machine.index("y")
     tight = with_rated_torque(cycle, "y", 0.999 * own.axes[y].rms_torque)
     result = optimise_schedule(tight, 256)
