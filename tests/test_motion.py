@@ -184,6 +184,16 @@ def test_a_given_round_trip_keeps_its_times_and_an_optimised_one_is_the_optimum(
     )
 
 
+def test_a_round_trips_defaults_are_one_trip_of_one_second_with_ramps_of_a_third() -> None:
+    """Unset: T = 1 s, no dwell, one round trip; timing "T" optimises with t1 = t3 = T/3 (the
+    paper's ramps)."""
+    axis = load_plant(PLANTS / "cartesian_axis.toml").axis()
+    cycle = plan_cycle(CycleSettings("poly345", 0.25), axis)
+    assert (cycle.move.duration, cycle.dwell, cycle.round_trips, cycle.period) == (1.0, 0.0, 1, 2.0)
+    third = plan_cycle(CycleSettings("trapezoidal", 0.25, timing="T"), axis).move
+    assert third.t1 == third.t3 == pytest.approx(third.duration / 3.0, rel=1e-12)
+
+
 @pytest.mark.parametrize(
     ("field", "value", "reason"),
     [
