@@ -476,6 +476,7 @@ def test_the_other_objectives(tmp_path: Path, objective: str) -> None:
     cycles)."""
     cycle = small_cycle(tmp_path, objective)
     result = optimise_schedule(cycle, 2048)
+    assert_a_local_optimum(cycle, result)
     before = result.programmed.bus.objective(objective)
     after = result.scheduled.bus.objective(objective)
     assert after <= before + 1e-9
@@ -589,6 +590,21 @@ def assert_a_local_optimum(cycle: MachineCycle, result: ScheduleResult) -> None:
             neighbour = bus_cycle(cycle, Schedule(starts, lasting))
             if within_rated_torque(cycle, neighbour):
                 assert neighbour.objective(cycle.objective) >= value * (1.0 - 1e-12)
+
+
+def test_the_search_refines_a_start_between_the_screens_values(tmp_path: Path) -> None:
+    """The index table and Z, 256 schedules screened (4 start fractions per move: 0, 1/3, 2/3,
+    1): the table's first move is best started about 1/20 into its range, between them; the
+    search ends there, at a local optimum, better than the screen's best taken exactly."""
+    cycle = table_and_z_cycle(tmp_path)
+    result = optimise_schedule(cycle, 256)
+    assert_a_local_optimum(cycle, result)
+    between = np.abs(result.fractions * 3.0 - np.round(result.fractions * 3.0)) > 1e-6
+    assert between.any()
+    fractions, _, _ = screen(cycle, result.scheduled.schedule.durations, 256)
+    starts, _ = place(cycle, result.scheduled.schedule.durations, fractions[0])
+    best_screened = bus_cycle(cycle, Schedule(starts, result.scheduled.schedule.durations)).grid
+    assert result.scheduled.bus.grid < best_screened
 
 
 def with_rated_torque(cycle: MachineCycle, axis: str, rated: float) -> MachineCycle:
