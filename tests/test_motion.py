@@ -19,7 +19,7 @@ from conftest import PLANTS
 from machine_cases import random_cycle, with_profile
 from servo_energy.bus_cycle import PlacedMove, placed_moves
 from servo_energy.coefficients import round_trip
-from servo_energy.cycle import CycleSampler, CycleSettings, plan_cycle
+from servo_energy.cycle import Cycle, CycleSampler, CycleSettings, plan_cycle
 from servo_energy.errors import InputError
 from servo_energy.laws import get_law
 from servo_energy.machine_motion import AxisMotion
@@ -212,14 +212,30 @@ def test_a_round_trip_refuses_a_bad_setting_by_name(field: str, value: object, r
     assert refused.value.field == field and refused.value.reason.startswith(reason)
 
 
+class CountedMotion:
+    """A motion that counts the blocks asked of it."""
+
+    def __init__(self, motion: Cycle) -> None:
+        self.motion, self.blocks = motion, 0
+
+    def at_times(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        self.blocks += 1
+        return self.motion.at_times(times)
+
+
 def test_the_sampler_gives_the_motion_across_its_blocks_and_when_the_grid_changes() -> None:
     """``sample(t, step)`` equals ``at_time(t)`` over three blocks of 1 ms steps, after a jump back
     in time, off the grid, and on a new step (the move's phases off the grids: its acceleration
-    jumps there, and the sampler's times are rounded apart from these)."""
+    jumps there, and the sampler's times are rounded apart from these). A block is evaluated
+    only where the grid breaks: 3 for the first 3000 steps, 3 for the jumps, 2 for the last 1999."""
     settings = CycleSettings("trapezoidal", 0.25, duration=0.8137, t1=0.2113, t3=0.2971, dwell=0.3011)
     cycle = plan_cycle(settings, load_plant(PLANTS / "cartesian_axis.toml").axis())
-    sampler = CycleSampler(cycle, block=1024)
+    counted = CountedMotion(cycle)
+    sampler = CycleSampler(counted, block=1024)
     times = [n * 1e-3 for n in range(3000)] + [0.5, 0.5004, 0.7] + [0.7 + n * 2.5e-4 for n in range(1, 2000)]
     steps = [1e-3] * 3000 + [1e-3] * 3 + [2.5e-4] * 1999
-    for t, step in zip(times, steps, strict=True):
+    for n, (t, step) in enumerate(zip(times, steps, strict=True)):
         assert sampler.sample(t, step) == pytest.approx(cycle.at_time(t), rel=1e-12, abs=1e-12)
+        if n == 2999:
+            assert counted.blocks == 3
+    assert counted.blocks == 8

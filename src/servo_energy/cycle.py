@@ -85,17 +85,14 @@ class Cycle:
         duration, distance = float(self.move.duration), float(self.move.distance)
         tau = times - np.floor(times / self.period) * self.period
         back = tau - duration - self.dwell
-        forward = self.move.at_time(tau)  # the move holds q = L, v = a = 0 after T
+        forward = self.move.at_time(tau)  # the move holds q = L, v = a = 0 after T (0 before 0)
         backward = self.move.at_time(back)
         returning = back >= 0.0
-        moving = ~(returning & (back >= duration)) & ~(~returning & (tau >= duration))
         finished = times >= self.duration
-        keep = moving & ~finished
         q = np.where(returning, distance - backward.q, forward.q)
-        q = np.where(finished | (returning & (back >= duration)), 0.0, q)
-        v = np.where(returning, -backward.v, forward.v) * keep
-        a = np.where(returning, -backward.a, forward.a) * keep
-        return q, v, a, finished
+        v = np.where(returning, -backward.v, forward.v)
+        a = np.where(returning, -backward.a, forward.a)
+        return np.where(finished, 0.0, q), np.where(finished, 0.0, v), np.where(finished, 0.0, a), finished
 
     def at_time(self, t: float) -> tuple[float, float, float, bool]:
         """``(q_ref, v_ref, a_ref, finished)`` at time ``t`` (s)."""
