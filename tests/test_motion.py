@@ -10,6 +10,7 @@ refused by name.
 
 from __future__ import annotations
 
+import tomllib
 from dataclasses import replace
 
 import numpy as np
@@ -163,13 +164,14 @@ def test_a_given_round_trip_keeps_its_times_and_an_optimised_one_is_the_optimum(
     """Given: T, t1 and t3 as set (t3 = 0: as t1; none for a law without ramps). Optimised: the
     move ``optimize`` finds for the same mode (t1_ratio for "T", duration for "t1"), in floats."""
     axis = load_plant(PLANTS / "cartesian_axis.toml").axis()
-    given = plan_cycle(ROUND_TRIPS[0], axis).move
+    given = plan_cycle(replace(ROUND_TRIPS[0], timing=tomllib.loads('timing = "given"')["timing"]), axis).move
     assert (given.duration, given.t1, given.t3) == (0.8, 0.2, 0.3)
     assert (plan_cycle(ROUND_TRIPS[1], axis).move.t1, plan_cycle(ROUND_TRIPS[1], axis).move.t3) == (0.2, 0.2)
     assert plan_cycle(ROUND_TRIPS[2], axis).move.t1 is None
     law = get_law("trapezoidal", round_trip(axis))
     for timing, extra in (("T", {"t1_ratio": 0.25}), ("t1", {"duration": 1.3}), ("both", {})):
-        settings = CycleSettings("trapezoidal", 0.25, duration=1.3, t1_ratio=0.25, timing=timing, dwell=0.2)
+        parsed = tomllib.loads(f'timing = "{timing}"')["timing"]  # as a file gives it, not the literal
+        settings = CycleSettings("trapezoidal", 0.25, duration=1.3, t1_ratio=0.25, timing=parsed, dwell=0.2)
         move = plan_cycle(settings, axis).move
         best = optimize(axis, law, 0.25, timing, constrained=False, dwell=0.2, **extra).move
         for field in ("duration", "t1", "t3"):
