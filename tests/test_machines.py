@@ -52,6 +52,7 @@ from servo_energy.plant_record import load_plant
 from servo_energy.regeneration import BusModel, cycle_energy
 from servo_energy.schedule import (
     CHUNK,
+    FINAL_STEP,
     REFINED,
     SCREEN_CELLS,
     ScheduleResult,
@@ -503,6 +504,19 @@ def test_a_saving_against_nothing_is_zero_percent(tmp_path: Path) -> None:
     assert saving["percent"] == 0.0 and saving["kWh_per_year"] == 0.0
 
 
+def screened_and_exact(
+    cycle: MachineCycle, durations: np.ndarray, schedules: int, best: int
+) -> list[tuple[float, float]]:
+    """The screen's ``best`` of ``schedules`` at 2048 cells: each one's screened objective beside
+    its exact one (the bus closed form at its starts)."""
+    fractions, values, _ = screen(cycle, durations, schedules, cells=2048)
+    pairs = []
+    for f, value in zip(fractions[:best], values[:best], strict=True):
+        starts, _ = place(cycle, durations, f)
+        pairs.append((float(value), bus_cycle(cycle, Schedule(starts, durations)).objective(cycle.objective)))
+    return pairs
+
+
 @pytest.mark.parametrize(("objective", "tolerance"), [("grid", 2e-3), ("chopper", 5e-3)])
 def test_the_screen_agrees_with_the_exact_closed_form(
     tmp_path: Path, objective: str, tolerance: float
@@ -510,11 +524,7 @@ def test_the_screen_agrees_with_the_exact_closed_form(
     """The screen's five best of the small cycle against the exact form, its objective read from
     the file (the chopper's within 5e-3: about 100 J burnt, the screen 2.8e-3 under it)."""
     cycle = small_cycle(tmp_path, objective)
-    durations = cycle.programmed.durations
-    fractions, values, _ = screen(cycle, durations, 4096, cells=2048)
-    for f, value in zip(fractions[:5], values[:5], strict=True):
-        starts, _ = place(cycle, durations, f)
-        exact = bus_cycle(cycle, Schedule(starts, durations)).objective(objective)
+    for value, exact in screened_and_exact(cycle, cycle.programmed.durations, 4096, 5):
         assert value == pytest.approx(exact, rel=tolerance, abs=0.0)
 
 
@@ -522,10 +532,7 @@ def test_the_screen_holds_an_unbalanced_axis_where_each_move_leaves_it() -> None
     """Z unbalanced, stopping at -3, -2 and -4 rad, each stop with its own holding power: the
     screen's five best against the exact form within 1e-4 (they agree to 1.3e-5)."""
     cycle, schedule = with_unbalanced_axis(2, (-3.0, 1.0, -2.0, 4.0))
-    fractions, values, _ = screen(cycle, schedule.durations, 2048, cells=2048)
-    for f, value in zip(fractions[:5], values[:5], strict=True):
-        starts, _ = place(cycle, schedule.durations, f)
-        exact = bus_cycle(cycle, Schedule(starts, schedule.durations)).grid
+    for value, exact in screened_and_exact(cycle, schedule.durations, 2048, 5):
         assert value == pytest.approx(exact, rel=1e-4, abs=0.0)
 
 
@@ -566,8 +573,8 @@ def test_the_optimiser_beats_brute_force(tmp_path: Path, monkeypatch: pytest.Mon
 
 
 def assert_a_local_optimum(cycle: MachineCycle, result: ScheduleResult) -> None:
-    """The refinement's end: no schedule one last step away (1/512 of a start fraction's range,
-    or of a free duration's ``[shortest, max]``, each coordinate and sign alone) that fits and keeps
+    """The refinement's end: no schedule one last step away (``FINAL_STEP`` of a start fraction's
+    range, or of a free duration's ``[shortest, max]``, each coordinate and sign alone) that fits and keeps
     the rated torques is better, exactly, by more than 1e-12."""
     fractions, durations = result.fractions, result.scheduled.schedule.durations
     value = result.scheduled.bus.objective(cycle.objective)
@@ -576,13 +583,13 @@ def assert_a_local_optimum(cycle: MachineCycle, result: ScheduleResult) -> None:
     for k in range(len(cycle.moves)):
         for sign in (1.0, -1.0):
             moved = fractions.copy()
-            moved[k] = min(1.0, max(0.0, moved[k] + sign / 512.0))
+            moved[k] = min(1.0, max(0.0, moved[k] + sign * FINAL_STEP))
             neighbours.append((moved, durations))
     for k in free:
         low, high = result.shortest[k], cycle.moves[k].bounds[1]  # type: ignore[index]
         for sign in (1.0, -1.0):
             longer = durations.copy()
-            longer[k] = min(high, max(low, longer[k] + sign * (high - low) / 512.0))
+            longer[k] = min(high, max(low, longer[k] + sign * (high - low) * FINAL_STEP))
             neighbours.append((fractions, longer))
     for moved, lasting in neighbours:
         starts, fits = place(cycle, lasting, moved)
@@ -1135,10 +1142,7 @@ def test_the_screens_peak_power(supply: str) -> None:
     close below it at 2048 cells."""
     cycle, schedule = random_cycle(3, 5.5e-4, supply=supply)
     cycle = replace(cycle, objective="peak")
-    fractions, values, _ = screen(cycle, schedule.durations, 256, cells=2048)
-    for f, value in zip(fractions[:3], values[:3], strict=True):
-        starts, _ = place(cycle, schedule.durations, f)
-        exact = bus_cycle(cycle, Schedule(starts, schedule.durations)).peak_grid_power
+    for value, exact in screened_and_exact(cycle, schedule.durations, 256, 3):
         assert 0.97 * exact <= value <= exact * (1 + 1e-9)
 
 
@@ -1156,9 +1160,7 @@ def test_the_screen_of_a_single_axis_for_every_objective(
     cycle = replace(cycle, objective=tomllib.loads(f'objective = "{objective}"')["objective"])
     fractions, values, screened = screen(cycle, schedule.durations, 256, cells=2048)
     assert screened == 256 and len(values) == len(fractions) == 32
-    for f, value in zip(fractions[:3], values[:3], strict=True):
-        starts, _ = place(cycle, schedule.durations, f)
-        exact = bus_cycle(cycle, Schedule(starts, schedule.durations)).objective(objective)
+    for value, exact in screened_and_exact(cycle, schedule.durations, 256, 3):
         assert value == pytest.approx(exact, rel=tolerance, abs=0.0)
         assert (exact == 0.0) == (objective == "chopper")
     few, few_values, size = screen(cycle, schedule.durations, 8, cells=2048)  # fewer than it keeps
@@ -1168,10 +1170,8 @@ def test_the_screen_of_a_single_axis_for_every_objective(
 def test_the_screen_of_a_regenerative_supply(tmp_path: Path) -> None:
     """Read from its file (efficiency 0.9): the screen's three best against the exact form."""
     cycle, schedule = regenerative_from_file(tmp_path, 7)
-    fractions, values, _ = screen(cycle, schedule.durations, 2048, cells=2048)
-    for f, value in zip(fractions[:3], values[:3], strict=True):
-        starts, _ = place(cycle, schedule.durations, f)
-        assert value == pytest.approx(bus_cycle(cycle, Schedule(starts, schedule.durations)).grid, rel=3e-3)
+    for value, exact in screened_and_exact(cycle, schedule.durations, 2048, 3):
+        assert value == pytest.approx(exact, rel=3e-3)
 
 
 PlannedMoves = tuple[tuple[str, str, str, float, float], ...]  # name, axis, law, distance (rad, m), start (s)
@@ -1223,9 +1223,5 @@ def test_an_unbalanced_rotary_axis_on_a_machine_bus(tmp_path: Path) -> None:
     assert exact.grid == pytest.approx(grid, rel=1e-9) and exact.chopper == pytest.approx(
         chopper, abs=1e-9 * grid
     )
-    fractions, values, _ = screen(cycle, cycle.programmed.durations, 512, cells=2048)
-    for f, value in zip(fractions[:3], values[:3], strict=True):
-        starts, _ = place(cycle, cycle.programmed.durations, f)
-        assert value == pytest.approx(
-            bus_cycle(cycle, Schedule(starts, cycle.programmed.durations)).grid, rel=1e-4
-        )
+    for value, exact in screened_and_exact(cycle, cycle.programmed.durations, 512, 3):
+        assert value == pytest.approx(exact, rel=1e-4)

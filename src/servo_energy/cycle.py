@@ -85,7 +85,7 @@ class Cycle:
         duration, distance = float(self.move.duration), float(self.move.distance)
         tau = times - np.floor(times / self.period) * self.period
         back = tau - duration - self.dwell
-        forward = self.move.at_time(tau)  # the move holds q = L, v = a = 0 after T (0 before 0)
+        forward = self.move.at_time(tau)  # the law: 0 before its start; q = L, v = a = 0 after T
         backward = self.move.at_time(back)
         returning = back >= 0.0
         finished = times >= self.duration

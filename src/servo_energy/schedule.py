@@ -51,8 +51,11 @@ CHUNK = 4096
 REFINED = 4
 """Screen schedules refined exactly."""
 
-REFINE_SWEEPS = 6
+REFINE_SWEEPS = 24
 """Coordinate-search sweeps at most (the step halves after a sweep without gain)."""
+
+FINAL_STEP = 1.0 / 512.0
+"""The coordinate search's last step, a fraction of each coordinate's range: it stops below it."""
 
 
 @dataclass(frozen=True)
@@ -410,7 +413,7 @@ def optimise_schedule(cycle: MachineCycle, max_schedules: int = 1_000_000) -> Sc
     candidates = [(*exact(f, own), f, own) for f in starting_points]
     value, plan, f, durations = min(candidates, key=lambda c: c[0])
     step = 0.25
-    for _ in range(REFINE_SWEEPS * 4):
+    for _ in range(REFINE_SWEEPS):
         improved = False
         for coordinate in range(len(cycle.moves) + len(free)):
             for sign in (1.0, -1.0):
@@ -427,7 +430,7 @@ def optimise_schedule(cycle: MachineCycle, max_schedules: int = 1_000_000) -> Sc
                     break
         if not improved:
             step *= 0.5
-            if step < 1.0 / 512.0:
+            if step < FINAL_STEP:
                 break
     if plan is None:
         axis, rms, rated = _over_rated_torque(cycle, own_plan.bus)[0]
