@@ -143,6 +143,11 @@ def test_meter_integrates_each_channel_per_eq_11(fmus: Path) -> None:
         ("belt/TrajectoryPlanner.fmu", {"profile": 9}, "profile = 9: must be one of 1 (trapezoidal)"),
         ("belt/TrajectoryPlanner.fmu", {"transmission.kind": 2}, "transmission.kind = 'gear'"),
         ("belt/TrajectoryPlanner.fmu", {"distance": 1e300}, "fmi2ExitInitializationMode"),
+        (  # an axis that would jump back by 0.1 m at every period
+            "belt/AxisSchedule.fmu",
+            {"moves": 2, "period": 3.0, "move1.distance": 0.3, "move2.start": 1.5, "move2.distance": -0.2},
+            "move2.distance = -0.2: ends the period at 0.1, not 0: the moves' distances must sum to 0",
+        ),
     ],
 )
 def test_planner_refusals_are_logged_as_errors_and_steps_discarded(fmus, fmu, values, needle) -> None:  # type: ignore[no-untyped-def]

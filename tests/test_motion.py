@@ -68,7 +68,7 @@ def test_inside_a_move_the_axis_follows_its_law_from_its_origin(seed: int) -> No
 def test_between_moves_the_axis_holds_where_it_stopped(seed: int) -> None:
     """Before the first move at 0, after each move at its end ``q_j + d_j |L_j|``, at rest."""
     for moves, motion in gantry_motions(seed):
-        ends = [0.0, *(p.start + float(p.move.duration) for p in moves)]
+        ends = [0.0, *(p.end for p in moves)]
         starts = [p.start for p in moves] + [motion.period]
         stops = [0.0, *(p.origin + p.direction * float(p.move.distance) for p in moves)]
         for end, start, stop in zip(ends, starts, stops, strict=True):
@@ -110,30 +110,69 @@ def test_the_motion_finishes_after_its_periods_at_rest_at_zero() -> None:
         assert motion.at_time(inside) == tuple(x[0].item() for x in motion.at_times(np.array([inside])))
 
 
+def there_and_back(move: PlacedMove) -> list[PlacedMove]:
+    """``move`` and, as it ends, its return to where it started."""
+    back = PlacedMove(
+        move.move, -move.direction, move.origin + move.direction * float(move.move.distance), move.end
+    )
+    return [move, back]
+
+
 def test_moves_that_overlap_or_overrun_the_period_are_refused_by_name() -> None:
     """A move starting before 0 or before the one it follows ends (Z's third), a period shorter
-    than the last move's end (one of 4.8 s, one under 1 s), fewer than one cycle: an InputError
-    naming the field; within 1e-12 of the period, kept."""
+    than the last move's end (one of 4.8 s, a move and its return under 1 s), fewer than one
+    cycle: an InputError naming the field; within 1e-12 of the period, kept."""
     moves, motion = gantry_motions(0)[2]
     assert len(moves) == 4
     tolerance = 1e-12 * motion.period
-    with pytest.raises(
-        InputError, match=r"^move1\.start = -1e-09: must be >= 0\.0 s \(the move before ends\)"
-    ):
-        AxisMotion.of([replace(moves[0], start=-1e-9)], motion.period, 1)
+    with pytest.raises(InputError, match=r"^move1\.start = -1e-09: must be >= 0\.0 s \(the period starts\)$"):
+        AxisMotion.of([replace(moves[0], start=-1e-9), *moves[1:]], motion.period, 1)
     early = [*moves[:2], replace(moves[2], start=moves[1].end - 2.0 * tolerance), moves[3]]
-    with pytest.raises(InputError, match=r"^move3\.start = .*must be >= .* s \(the move before ends\)"):
+    with pytest.raises(InputError, match=r"^move3\.start = .*must be >= .* s \(the move before ends\)$"):
         AxisMotion.of(early, motion.period, 1)
-    AxisMotion.of([*moves[:2], replace(moves[2], start=moves[1].end - 0.5 * tolerance)], motion.period, 1)
-    alone = replace(moves[0], start=0.0)
-    for last in (moves, [alone]):
+    AxisMotion.of(
+        [*moves[:2], replace(moves[2], start=moves[1].end - 0.5 * tolerance), moves[3]], motion.period, 1
+    )
+    alone = there_and_back(
+        replace(moves[0], start=0.0, move=replace(moves[0].move, duration=0.45))
+    )  # ends only
+    for last in (moves, alone):
         end = last[-1].end
         with pytest.raises(InputError, match=r"^period = .*must be >= .* s: the last move's end"):
             AxisMotion.of(last, end * (1.0 - 2e-12), 1)
         AxisMotion.of(last, end * (1.0 - 0.5e-12), 1)
-    assert alone.end < 1.0 < moves[-1].end
+    assert alone[-1].end < 1.0 < moves[-1].end
     with pytest.raises(InputError, match=r"^cycles = 0: must be >= 1"):
         AxisMotion.of(moves, motion.period, 0)
+
+
+def test_moves_that_do_not_chain_from_zero_back_to_zero_are_refused_by_name() -> None:
+    """A first move away from 0, a move away from where the one before left the axis (Z's third),
+    a last move that does not bring it back (an axis that would jump at every period): an
+    InputError naming the move; within 1e-12 of the longest move, kept."""
+    moves, motion = gantry_motions(0)[2]
+    longest = max(float(m.move.distance) for m in moves)
+    for k, offset in ((0, 2e-12), (2, -2e-12)):
+        shifted = [*moves[:k], replace(moves[k], origin=moves[k].origin + offset * longest), *moves[k + 1 :]]
+        with pytest.raises(
+            InputError, match=rf"^move{k + 1}\.origin = .*: must be .* \(where the axis stands\)$"
+        ):
+            AxisMotion.of(shifted, motion.period, 1)
+        kept = [
+            *moves[:k],
+            replace(moves[k], origin=moves[k].origin + 0.25 * offset * longest),
+            *moves[k + 1 :],
+        ]
+        AxisMotion.of(kept, motion.period, 1)
+    for short in (moves[:3], there_and_back(moves[0])[:1]):
+        stands = short[-1].origin + short[-1].direction * float(short[-1].move.distance)
+        assert abs(stands) > 1e-3
+        with pytest.raises(
+            InputError,
+            match=rf"^move{len(short)}\.distance = .*: ends the period at {stands:.6g}, not 0: the moves' "
+            "distances must sum to 0$",
+        ):
+            AxisMotion.of(short, motion.period, 1)
 
 
 ROUND_TRIPS = [

@@ -6,8 +6,9 @@ law ``q*_j`` over ``|L_j|``, direction ``d_j``, from ``q_j``)::
     s_j <= tau < s_j + T_j:   q = q_j + d_j q*_j(tau - s_j),   v = d_j v*_j,   a = d_j a*_j
     otherwise:                q = where its last move ended (0 before the first), v = a = 0
 
-After ``cycles`` periods the axis rests at 0 and the motion is finished.  The AxisSchedule FMU
-samples this (``fmu_src/servo_axis_schedule.py``).
+The moves chain (the first from 0, each from where the one before ended, the last back at 0), so
+every period starts and ends at rest at 0.  After ``cycles`` periods the axis rests at 0 and the
+motion is finished.  The AxisSchedule FMU samples this (``fmu_src/servo_axis_schedule.py``).
 """
 
 from __future__ import annotations
@@ -35,21 +36,33 @@ class AxisMotion:
 
     @classmethod
     def of(cls, moves: Sequence[PlacedMove], period: float, cycles: int) -> AxisMotion:
-        """The motion of ``moves`` (sorted by start).
+        """The motion of ``moves`` (sorted by start): the first from 0, each from where the one
+        before ended, the last back at 0, so that every period starts and ends at rest at 0.
 
         Raises
         ------
         InputError
-            A move starts before 0, ends after the period or before the one it follows.
+            A move starts before 0 or before the one it follows ends, starts away from where the
+            axis stands, the last does not end at 0, or ends after the period.
         """
         ordered = tuple(sorted(moves, key=lambda m: m.start))
-        previous = 0.0
+        previous, position = 0.0, 0.0
+        scale = max((float(m.move.distance) for m in ordered), default=1.0)
         for k, move in enumerate(ordered):
+            name = f"move{k + 1}"
             if move.start < previous - 1e-12 * period:
-                raise InputError(
-                    f"move{k + 1}.start", move.start, f"must be >= {previous} s (the move before ends)"
-                )
-            previous = move.end
+                why = "the move before ends" if k else "the period starts"
+                raise InputError(f"{name}.start", move.start, f"must be >= {previous} s ({why})")
+            if abs(move.origin - position) > 1e-12 * scale:
+                raise InputError(f"{name}.origin", move.origin, f"must be {position} (where the axis stands)")
+            previous, position = move.end, move.origin + move.direction * float(move.move.distance)
+        if abs(position) > 1e-12 * scale:
+            last = ordered[-1]
+            raise InputError(
+                f"move{len(ordered)}.distance",
+                last.direction * float(last.move.distance),
+                f"ends the period at {position:.6g}, not 0: the moves' distances must sum to 0",
+            )
         if previous > period * (1.0 + 1e-12):
             raise InputError("period", period, f"must be >= {previous} s: the last move's end")
         if cycles < 1:
