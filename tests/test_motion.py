@@ -226,11 +226,16 @@ def test_a_given_round_trip_keeps_its_times_and_an_optimised_one_is_the_optimum(
 
 
 def test_a_round_trips_defaults_are_one_trip_of_one_second_with_ramps_of_a_third() -> None:
-    """Unset: T = 1 s, no dwell, one round trip; timing "T" optimises with t1 = t3 = T/3 (the
-    paper's ramps)."""
+    """Unset: T = 1 s, no dwell, one round trip, t1 = t3 = t1_ratio T (T/3, the paper's ramps)
+    whether given or optimised; a t1 given, t3 as it."""
     axis = load_plant(PLANTS / "cartesian_axis.toml").axis()
     cycle = plan_cycle(CycleSettings("poly345", 0.25), axis)
     assert (cycle.move.duration, cycle.dwell, cycle.round_trips, cycle.period) == (1.0, 0.0, 1, 2.0)
+    given = plan_cycle(CycleSettings("trapezoidal", 0.25, duration=1.2), axis).move
+    assert (given.duration, given.t1, given.t3) == (1.2, 1.2 / 3.0, 1.2 / 3.0)
+    quarter = plan_cycle(CycleSettings("cycloidal", 0.25, duration=1.2, t1_ratio=0.25), axis).move
+    assert quarter.t1 == quarter.t3 == 0.3
+    assert plan_cycle(CycleSettings("trapezoidal", 0.25, t1=0.2), axis).move.t3 == 0.2
     third = plan_cycle(CycleSettings("trapezoidal", 0.25, timing="T"), axis).move
     assert third.t1 == third.t3 == pytest.approx(third.duration / 3.0, rel=1e-12)
 

@@ -42,10 +42,10 @@ class CycleSettings:
     profile : str        motion law (see :data:`servo_energy.laws.PROFILES`)
     distance : float     L, m or rad
     duration : float     T, s (used by timing "given" and "t1")
-    t1 : float           acceleration time, s (timing "given", ramp laws)
+    t1 : float | None    acceleration time, s (timing "given", ramp laws; None: t1_ratio T)
     t3 : float           deceleration time, s (timing "given"; 0: as t1)
     timing : Timing      "given", or optimise "T" (t1 = t3 = t1_ratio T), "t1" (at T), "both"
-    t1_ratio : float     t1/T for timing "T"
+    t1_ratio : float     t1/T for timing "T", and for "given" without t1
     dwell : float        rest after each move, s
     round_trips : int    number of round trips (>= 1)
     """
@@ -53,7 +53,7 @@ class CycleSettings:
     profile: str
     distance: float
     duration: float = 1.0
-    t1: float = 0.0
+    t1: float | None = None
     t3: float = 0.0
     timing: Timing = "given"
     t1_ratio: float = 1.0 / 3.0
@@ -154,8 +154,8 @@ def plan_cycle(settings: CycleSettings, axis: AxisModel) -> Cycle:
     law = get_law(settings.profile, coefficients)
     ramp = law.has_ramp_times
     if settings.timing == "given":
-        t1 = settings.t1 if ramp else None
-        t3 = (settings.t3 or settings.t1) if ramp else None
+        t1 = (settings.t1_ratio * settings.duration if settings.t1 is None else settings.t1) if ramp else None
+        t3 = (settings.t3 or t1) if ramp else None
         move = law.plan(settings.distance, settings.duration, t1, t3)
     else:
         best = optimize(
