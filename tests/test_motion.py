@@ -147,12 +147,13 @@ def test_moves_that_overlap_or_overrun_the_period_are_refused_by_name() -> None:
 
 
 def test_moves_that_do_not_chain_from_zero_back_to_zero_are_refused_by_name() -> None:
-    """A first move away from 0, a move away from where the one before left the axis (Z's third),
-    a last move that does not bring it back (an axis that would jump at every period): an
-    InputError naming the move; within 1e-12 of the longest move, kept."""
+    """A first move away from 0, a move away from where the one before left the axis (Z's second
+    and third), a last move that does not bring it back (an axis that would jump at every period):
+    an InputError naming the move and its signed distance; within 1e-12 of the longest move,
+    kept."""
     moves, motion = gantry_motions(0)[2]
     longest = max(float(m.move.distance) for m in moves)
-    for k, offset in ((0, 2e-12), (2, -2e-12)):
+    for k, offset in ((0, 2e-12), (1, 2e-12), (2, -2e-12)):
         shifted = [*moves[:k], replace(moves[k], origin=moves[k].origin + offset * longest), *moves[k + 1 :]]
         with pytest.raises(
             InputError, match=rf"^move{k + 1}\.origin = .*: must be .* \(where the axis stands\)$"
@@ -164,13 +165,24 @@ def test_moves_that_do_not_chain_from_zero_back_to_zero_are_refused_by_name() ->
             *moves[k + 1 :],
         ]
         AxisMotion.of(kept, motion.period, 1)
+    last = moves[-1]
+    for overshoot, refused in ((2e-12, True), (0.25e-12, False)):
+        longer = replace(
+            last, move=replace(last.move, distance=float(last.move.distance) + overshoot * longest)
+        )
+        if refused:
+            with pytest.raises(InputError, match=r"^move4\.distance = .*: ends the period at "):
+                AxisMotion.of([*moves[:3], longer], motion.period, 1)
+        else:
+            AxisMotion.of([*moves[:3], longer], motion.period, 1)
     for short in (moves[:3], there_and_back(moves[0])[:1]):
         stands = short[-1].origin + short[-1].direction * float(short[-1].move.distance)
+        signed = short[-1].direction * float(short[-1].move.distance)
         assert abs(stands) > 1e-3
         with pytest.raises(
             InputError,
-            match=rf"^move{len(short)}\.distance = .*: ends the period at {stands:.6g}, not 0: the moves' "
-            "distances must sum to 0$",
+            match=rf"^move{len(short)}\.distance = {signed}: ends the period at {stands:.6g}, not 0: "
+            "the moves' distances must sum to 0$",
         ):
             AxisMotion.of(short, motion.period, 1)
 
