@@ -175,7 +175,8 @@ def test_moves_that_do_not_chain_from_zero_back_to_zero_are_refused_by_name() ->
                 AxisMotion.of([*moves[:3], longer], motion.period, 1)
         else:
             AxisMotion.of([*moves[:3], longer], motion.period, 1)
-    for short in (moves[:3], there_and_back(moves[0])[:1]):
+    overshooting = [moves[0], replace(moves[1], move=replace(moves[1].move, distance=1.5 * longest))]
+    for short in (moves[:3], overshooting, there_and_back(moves[0])[:1]):
         stands = short[-1].origin + short[-1].direction * float(short[-1].move.distance)
         signed = short[-1].direction * float(short[-1].move.distance)
         assert abs(stands) > 1e-3
