@@ -38,44 +38,64 @@ BUS_VALUES = {
 
 
 def port_powers(steps: int) -> np.ndarray:
-    """Each port's power per step, W: motoring bursts and braking bursts that fill the capacitor."""
+    """Each port's power per step, W: motoring bursts and braking bursts that fill the capacitor,
+    then 100 quiet steps of a fraction of a watt either way (the supply's sign tests at 0)."""
     t = np.arange(steps) * 1e-3
     powers = np.zeros((steps, BUS_PORTS))
     powers[:, 0] = 3000.0 * np.sin(2.0 * np.pi * t / 0.4)
     powers[:, 1] = -2500.0 * (np.sin(2.0 * np.pi * t / 0.3) > 0.2)
     powers[:, BUS_PORTS - 1] = 400.0  # the last port counts too
+    powers[-100:] = 0.0
+    powers[-100:-50, 0], powers[-50:, 0] = 0.6, -0.6
     return powers
 
 
 @pytest.mark.parametrize(
-    ("supply", "chopper_resistance"), [("rectifier", 20.0), ("rectifier", 500.0), ("regenerative", 20.0)]
+    ("supply", "changed"),
+    [
+        ("rectifier", {}),
+        ("rectifier", {"dc_bus.chopper_resistance": 500.0}),
+        ("regenerative", {}),
+        ("rectifier", {"dc_bus.substep": None}),  # the FMU's default, 5e-5 s, and the supply's
+        ("regenerative", {"dc_bus.supply_efficiency": None}),  # the FMU's default, 1
+        ("rectifier", {"dc_bus.substep": 1e-3}),  # one sub-step per step
+        ("rectifier", {"dc_bus.substep": 3e-3}),  # longer than the step: still one
+    ],
 )
-def test_compiled_bus_equals_its_specification(fmus: Path, supply: str, chopper_resistance: float) -> None:
-    """Every output at every step; with a 500 ohm resistor the chopper saturates (at most
-    V^2 / R_ch, 906 W at 673 V, against 2.5 kW of braking) and the bus rises above V_on."""
+def test_compiled_bus_equals_its_specification(
+    fmus: Path, supply: str, changed: dict[str, float | None]
+) -> None:
+    """Every output at every step, and before the first; with a 500 ohm resistor the chopper
+    saturates (at most V^2 / R_ch, 906 W at 673 V, against 2.5 kW of braking) and the bus rises
+    above V_on.  Unset parameters take the FMU's defaults on both sides."""
     steps = 1200
     powers = port_powers(steps)
-    values = {**BUS_VALUES, "dc_bus.chopper_resistance": chopper_resistance}
-    specification = BusSystem(values, regenerative=supply == "regenerative")
+    values = {k: v for k, v in {**BUS_VALUES, **changed}.items() if v is not None}
+    chopper_resistance = values["dc_bus.chopper_resistance"]
+    specification = BusSystem(values, regenerative=True) if supply == "regenerative" else BusSystem(values)
     bus = Loaded(fmus / "DcBus.fmu", "bus")
     bus.start({**values, "dc_bus.supply": SUPPLY.value(supply)})
     inputs = [bus.refs[f"port{k}_power"] for k in range(1, BUS_PORTS + 1)]
     outputs = [bus.refs[name] for name in BUS_OUTPUTS]
-    compiled, expected = np.empty((steps, len(outputs))), np.empty((steps, len(outputs)))
+    compiled, expected = np.empty((steps + 1, len(outputs))), np.empty((steps + 1, len(outputs)))
+    compiled[0] = bus.slave.getReal(outputs)
+    expected[0] = [specification.outputs()[name] for name in BUS_OUTPUTS]
     for n in range(steps):
         bus.slave.setReal(inputs, list(powers[n]))
         bus.step(n * 1e-3, 1e-3)
         specification.step(1e-3, list(powers[n]))
-        compiled[n] = bus.slave.getReal(outputs)
-        expected[n] = [specification.outputs()[name] for name in BUS_OUTPUTS]
+        compiled[n + 1] = bus.slave.getReal(outputs)
+        expected[n + 1] = [specification.outputs()[name] for name in BUS_OUTPUTS]
     bus.close()
+    assert not expected[0, [BUS_OUTPUTS.index(n) for n in BUS_OUTPUTS if n.endswith("_power")]].any()
     scale = np.maximum(np.max(np.abs(expected), axis=0), 1e-300)
     worst = dict(zip(BUS_OUTPUTS, np.max(np.abs(compiled - expected), axis=0) / scale, strict=True))
     assert all(w <= 1e-9 for name, w in worst.items() if name != "energy_balance_residual"), worst
     grid = expected[:, BUS_OUTPUTS.index("energy_grid")]
-    assert np.max(np.abs(compiled[:, BUS_OUTPUTS.index("energy_balance_residual")])) <= 1e-11 * np.max(
-        np.abs(grid)
-    )
+    for balance in (compiled, expected):  # each closes to rounding
+        assert np.max(np.abs(balance[:, BUS_OUTPUTS.index("energy_balance_residual")])) <= 1e-11 * np.max(
+            np.abs(grid)
+        )
     voltage = compiled[:, BUS_OUTPUTS.index("dc_link_voltage")]
     if supply == "rectifier":  # the braking bursts fill the capacitor: the chopper holds V_on
         assert compiled[-1, BUS_OUTPUTS.index("energy_chopper")] > 10.0
