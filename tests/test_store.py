@@ -35,7 +35,9 @@ def results(of: Scenario, seed: int) -> list[PointResult]:
         samples = 50 + point.index
         trace = Trace(
             time=np.arange(samples) * 1e-3,
-            signals={"plant.q": rng.normal(size=samples), "meter.motor_energy": rng.normal(size=samples)},
+            signals={
+                name: rng.normal(size=samples) for name in ("plant.q", "meter.motor_energy", "z_plant.q")
+            },
         )
         numbers = {name: float(rng.uniform(1.0, 200.0)) for name in NUMBERS}
         out.append(PointResult(point=point, trace=trace, **numbers))
@@ -130,20 +132,28 @@ def test_a_damaged_point_is_named_and_recomputed(
 def test_a_point_of_another_scenario_or_half_saved_is_left_silently(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """A record with another digest (the dwell changed), a record without its traces, traces
-    without their record (killed between the two writes): not taken, nothing said."""
+    """Records of another scenario (the dwell changed), with another digest either side of ours
+    or none, a record without its traces, traces without their record (killed between the two
+    writes): not taken, nothing said, the points after them still taken."""
     sweep = scenario()
-    saved = results(sweep, 2)[:4]
+    saved = results(sweep, 2)[:7]
     store = PointStore(tmp_path, sweep)
+    assert not tmp_path.joinpath("points").exists()
     store.open(resume=False)
+    assert (tmp_path / "points").is_dir() and (tmp_path / "traces").is_dir()
     for result in saved:
         store.save(result)
     other = replace(sweep, dwell=0.3)
     assert PointStore(tmp_path, other).completed() == {}
-    (tmp_path / "traces" / "001_T=0.8.npz").unlink()
-    (tmp_path / "points" / "002_T=0.9.json").unlink()
+    for index, digest in ((1, "0" * 16), (2, "f" * 16), (3, None)):
+        path = next((tmp_path / "points").glob(f"{index:03d}_*.json"))
+        record = json.loads(path.read_text())
+        record["digest"] = digest
+        path.write_text(json.dumps(record if digest else {k: v for k, v in record.items() if k != "digest"}))
+    (tmp_path / "traces" / "004_T=1.1.npz").unlink()
+    (tmp_path / "points" / "005_T=1.2.json").unlink()
     found = store.completed()
-    assert sorted(found) == [0, 3]
+    assert sorted(found) == [0, 6]
     assert capsys.readouterr().err == ""
 
 
@@ -189,7 +199,8 @@ def test_the_finished_sweep_is_its_record_and_its_table(tmp_path: Path) -> None:
 
 def test_the_digest_sees_every_setting_that_decides_a_point_and_only_those() -> None:
     """Each of plant, law, distance, sweep, round trips, dwell, T, t1/T, step and drive
-    parameters changes it; the name, description, paths and the paper's numbers do not."""
+    parameters changes it; the name, description, paths, the paper's numbers and the order the
+    parameters are listed in do not."""
     sweep, t1 = scenario(), scenario("cartesian_trapezoidal_test_t1")
     digest = scenario_digest(sweep)
     load = sweep.plant.load
@@ -217,3 +228,6 @@ def test_the_digest_sees_every_setting_that_decides_a_point_and_only_those() -> 
         paper={"optimum": 1.0},
     )
     assert scenario_digest(unchanged) == digest and len(digest) == 16
+    tuned = replace(sweep, parameters={"drive.speed_bandwidth": 400.0, "drive.current_bandwidth": 4000.0})
+    reordered = replace(tuned, parameters=dict(reversed(list(tuned.parameters.items()))))
+    assert scenario_digest(reordered) == scenario_digest(tuned)  # as two files listing them apart
