@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from servo_energy.reproduction import ReproducedOptimum, reproduce
@@ -19,16 +21,33 @@ def rows() -> Rows:
 
 
 @pytest.mark.parametrize(
-    ("profile", "test", "location", "digits", "energy"),
+    ("profile", "test", "location", "digits", "energy", "experimental"),
     [
-        ("trapezoidal", "T", 1.37, 2, 137.9),
-        ("trapezoidal", "t1", 0.333, 3, 145.9),
-        ("cycloidal", "T", 1.45, 2, 140.1),
-        ("cycloidal", "t1", 0.333, 3, 152.2),
+        ("trapezoidal", "T", 1.37, 2, 137.9, (1.40, 139.0)),
+        ("trapezoidal", "t1", 0.333, 3, 145.9, (0.350, 147.0)),
+        ("cycloidal", "T", 1.45, 2, 140.1, (1.40, 137.1)),
+        ("cycloidal", "t1", 0.333, 3, 152.2, (0.300, 152.5)),
     ],
 )
-def test_table_2(rows: Rows, profile: str, test: str, location: float, digits: int, energy: float) -> None:
+def test_table_2(
+    rows: Rows,
+    profile: str,
+    test: str,
+    location: float,
+    digits: int,
+    energy: float,
+    experimental: tuple[float, float],
+) -> None:
+    """Ours against the paper's theoretical optimum; the published row as printed (L = 0.250 m,
+    Test t1 at T = 1 s, round trips)."""
     row = rows[(2, "cartesian_axis.toml", profile, test)]
+    published = row.published
+    assert (published.location, published.energy, published.experimental) == (location, energy, experimental)
+    assert (published.distance, published.duration, published.basis) == (
+        0.25,
+        1.0 if test == "t1" else None,
+        "round_trip",
+    )
     assert round(row.location, digits) == location
     assert abs(row.energy - energy) <= 0.2
     if test == "T":  # Test T energies agree to the printed digit
@@ -42,9 +61,28 @@ def test_table_2_trapezoidal_test_t_is_exact(rows: Rows) -> None:
 
 
 def test_table_4_optimum_locations_under_our_reading(rows: Rows) -> None:
-    """R = 0.26/sqrt(2) puts both Test T optima at the paper's T (8.25 s; 23.3 s within 1.3%)."""
+    """R = 0.26/sqrt(2) puts both Test T optima at the paper's T (8.25 s; 23.3 s within 1.3%).
+    The published rows as printed: U = 100 pi rad at the motor (direct; a third of it at the load
+    behind the 3:1 planetary gear), Test t1 at T = 3 s, one way; the deviations ours minus the
+    paper's."""
     direct = rows[(4, "servo_bench_direct.toml", "trapezoidal", "T")]
     planetary = rows[(4, "servo_bench_planetary.toml", "trapezoidal", "T")]
+    printed = {
+        ("servo_bench_direct.toml", "T"): (8.25, 3850.0, None),
+        ("servo_bench_direct.toml", "t1"): (0.039, 3932.0, 3.0),
+        ("servo_bench_planetary.toml", "T"): (23.3, 1448.0, None),
+        ("servo_bench_planetary.toml", "t1"): (0.300, 152.5, 3.0),
+    }
+    for (plant, test), (location, energy, duration) in printed.items():
+        published = rows[(4, plant, "trapezoidal", test)].published
+        assert (published.location, published.energy, published.duration) == (location, energy, duration)
+        assert published.distance == pytest.approx(
+            100 * math.pi / (3.0 if "planetary" in plant else 1.0), 1e-15
+        )
+        assert (published.basis, published.experimental) == ("one_way", None)
+    assert direct.location_deviation == direct.location - 8.25
+    assert direct.energy_deviation == direct.energy - 3850.0
+    assert direct.energy_deviation_percent == pytest.approx(100.0 * (direct.energy / 3850.0 - 1.0), rel=1e-12)
     assert round(direct.location, 2) == 8.25
     assert planetary.location == pytest.approx(23.3, rel=0.015)
     # energies: ours are below the paper's by 4-7 %; see docs/reproduction.md
