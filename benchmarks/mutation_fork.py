@@ -32,7 +32,7 @@ import subprocess
 import sys
 import time
 import types
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -48,19 +48,53 @@ COLLECT = ["--collect-only", "-q", "-p", "no:cacheprovider"]
 #: a fast-path child may run this many times its tests' baseline duration (plus 10 s) before it
 #: is stopped and its mutant handed to the disk path
 TIMEOUT_FACTOR = 5.0
+#: the coverage context of a module- or session-scoped fixture's set-up
+SHARED = "shared fixture "
 
 
 class Recorder:
-    """A pytest plugin: per test, its duration and outcome, and coverage switched to its id."""
+    """A pytest plugin: per test, its duration and outcome, and coverage switched to its id.
+
+    A fixture shared beyond one test (module or session scope) is set up once, inside the first
+    test that asks for it; what it runs is recorded under the fixture and credited, by
+    ``tests_of``, to every test that uses it, since each reads what it computed."""
 
     def __init__(self, cov: coverage.Coverage) -> None:
         self.cov = cov
         self.durations: dict[str, float] = {}
         self.failed: set[str] = set()
+        self.fixtures: dict[str, set[str]] = {}  # test id -> the fixtures it uses
+        self.contexts: list[str] = [""]  # the test, then the shared fixtures being set up in it
 
     @pytest.hookimpl(tryfirst=True)
     def pytest_runtest_setup(self, item: pytest.Item) -> None:
+        self.contexts = [item.nodeid]
+        self.fixtures[item.nodeid] = set(getattr(item, "fixturenames", ()))
         self.cov.switch_context(item.nodeid)
+
+    @pytest.hookimpl(hookwrapper=True)
+    def pytest_fixture_setup(self, fixturedef: Any, request: Any) -> Iterator[None]:
+        shared = fixturedef.scope != "function"
+        if shared:
+            self.contexts.append(f"{SHARED}{fixturedef.baseid}::{fixturedef.argname}")
+            self.cov.switch_context(self.contexts[-1])
+        try:
+            yield
+        finally:
+            if shared:
+                self.contexts.pop()
+                self.cov.switch_context(self.contexts[-1])
+
+    def tests_of(self, contexts: Iterable[str]) -> list[str]:
+        """The tests behind coverage contexts: a shared fixture's stand for every test using it."""
+        tests = set()
+        for context in contexts:
+            if context.startswith(SHARED):
+                where, _, name = context.removeprefix(SHARED).rpartition("::")
+                tests |= {t for t, used in self.fixtures.items() if t.startswith(where) and name in used}
+            elif context:
+                tests.add(context)
+        return sorted(tests)
 
     def pytest_runtest_logreport(self, report: pytest.TestReport) -> None:
         self.durations[report.nodeid] = self.durations.get(report.nodeid, 0.0) + report.duration
@@ -81,7 +115,7 @@ def baseline(source: Path, args: list[str], scratch: Path) -> dict[str, Any]:
         cov.stop()
         lines = cov.get_data().contexts_by_lineno(str(source))
         found = {
-            "lines": {str(k): sorted(set(v) - {""}) for k, v in lines.items()},
+            "lines": {str(k): recorder.tests_of(v) for k, v in lines.items()},
             "durations": recorder.durations,
             "failed": sorted(recorder.failed),
         }

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 
+from conftest import PLANTS
 from servo_energy.reproduction import ReproducedOptimum, reproduce
 
 Rows = dict[tuple[int, str, str, str], ReproducedOptimum]
@@ -80,14 +82,40 @@ def test_table_4_optimum_locations_under_our_reading(rows: Rows) -> None:
             100 * math.pi / (3.0 if "planetary" in plant else 1.0), 1e-15
         )
         assert (published.basis, published.experimental) == ("one_way", None)
-    assert direct.location_deviation == direct.location - 8.25
-    assert direct.energy_deviation == direct.energy - 3850.0
+    for row in rows.values():  # ours above and below the paper's
+        assert row.location_deviation == row.location - row.published.location
+        assert row.energy_deviation == row.energy - row.published.energy
     assert direct.energy_deviation_percent == pytest.approx(100.0 * (direct.energy / 3850.0 - 1.0), rel=1e-12)
     assert round(direct.location, 2) == 8.25
     assert planetary.location == pytest.approx(23.3, rel=0.015)
     # energies: ours are below the paper's by 4-7 %; see docs/reproduction.md
     assert -8.0 < direct.energy_deviation_percent < -5.0
     assert -5.0 < planetary.energy_deviation_percent < -3.0
+
+
+def test_table_4_test_t1_as_documented(rows: Rows) -> None:
+    """docs/reproduction.md's Table 4: t1*/T at T = 3 s 0.0390 (direct) and 0.0212 (planetary),
+    E 3653.1 J and 1543.4 J one way."""
+    direct = rows[(4, "servo_bench_direct.toml", "trapezoidal", "t1")]
+    planetary = rows[(4, "servo_bench_planetary.toml", "trapezoidal", "t1")]
+    assert (round(direct.location, 4), round(direct.energy, 1)) == (0.0390, 3653.1)
+    assert (round(planetary.location, 4), round(planetary.energy, 1)) == (0.0212, 1543.4)
+
+
+def test_the_papers_optima_ignore_the_records_ratings(rows: Rows, tmp_path: Path) -> None:
+    """The paper's optimum is unconstrained: a rated torque of 3 N m on the Cartesian axis, below
+    the peak of its Test T optima (about 3.5 N m; honoured, T* would grow to 1.66 s and 2.08 s),
+    leaves every row as it was."""
+    for record in PLANTS.glob("*.toml"):
+        text = record.read_text()
+        if record.name == "cartesian_axis.toml":
+            assert "max_torque = 11.4 " in text
+            text = text.replace("max_torque = 11.4 ", "max_torque = 3.0 ")
+        (tmp_path / record.name).write_text(text)
+    for row in reproduce(tmp_path):
+        published = row.published
+        same = rows[(published.table, published.plant, published.profile, published.test)]
+        assert (row.location, row.energy) == (same.location, same.energy)
 
 
 def test_table_4_case_2_test_t1_entry_is_impossible(rows: Rows) -> None:
