@@ -473,8 +473,8 @@ def prepare(
     else:  # a default or a constant: every test that runs the module
         covering = {t for tests in lines.values() for t in tests}
     tests = sorted(covering - set(found["failed"]))
-    if not tests:
-        return "uncovered"
+    if not tests:  # a constant of a module none of whose functions the tests run (a table) is read
+        return "uncovered" if module_code is None else "disk"  # by other modules: every test on disk
     timeout = 10.0 + TIMEOUT_FACTOR * sum(found["durations"].get(t, 0.0) for t in tests)
     return Job(index, swaps, module_code, tests, timeout)
 
