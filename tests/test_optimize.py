@@ -250,17 +250,26 @@ def test_max_T_is_a_finite_positive_time_and_bounds_a_given_T() -> None:
 
 
 @pytest.mark.parametrize("distance", [0.25, 0.01])
-def test_a_max_T_above_the_optimum_changes_nothing(distance: float) -> None:
+@pytest.mark.parametrize("axis", [AXIS, LOSSY], ids=["closed form", "search"])
+def test_a_max_T_above_the_optimum_changes_nothing(axis: AxisModel, distance: float) -> None:
     """T* = 1.376 s over 0.25 m and 0.27 s over 0.01 m (t1 = T/3) on AXIS: bounds of 1.5 T* and
-    100 s leave the optimum as it is, in every mode that varies T, and are reported inactive."""
+    100 s leave the optimum as it is, in every mode that varies T, and are reported inactive; on
+    the lossy axis too, whose optimum the search finds (no asymmetric timing there) to its
+    precision: a bound changes the search's grid, so T agrees to 1e-6 and the energy, flat there,
+    to 1e-12."""
     law = get_law("trapezoidal")
-    for mode, ratio in (("T", 1 / 3), ("both", None), ("asymmetric", None)):
-        free = optimize(AXIS, law, distance, mode, t1_ratio=ratio)  # type: ignore[arg-type]
+    modes = (("T", 1 / 3), ("both", None), ("asymmetric", None))
+    tolerance = 1e-9 if axis is AXIS else 1e-6
+    for mode, ratio in modes if axis is AXIS else modes[:2]:
+        free = optimize(axis, law, distance, mode, t1_ratio=ratio)  # type: ignore[arg-type]
         for bound in (1.5 * float(free.move.duration), 100.0):
-            bounded = optimize(AXIS, law, distance, mode, t1_ratio=ratio, max_duration=bound)  # type: ignore[arg-type]
-            assert float(bounded.move.duration) == pytest.approx(float(free.move.duration), rel=1e-9)
+            bounded = optimize(axis, law, distance, mode, t1_ratio=ratio, max_duration=bound)  # type: ignore[arg-type]
+            assert float(bounded.move.duration) == pytest.approx(float(free.move.duration), rel=tolerance)
             assert float(np.asarray(bounded.move.t1)) == pytest.approx(
                 float(np.asarray(free.move.t1)), rel=1e-6
+            )
+            assert float(bounded.energy_round_trip) == pytest.approx(
+                float(free.energy_round_trip), rel=1e-12, abs=0
             )
             assert not bool(bounded.duration_bound_active) and bool(bounded.feasible)
 
