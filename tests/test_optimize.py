@@ -274,6 +274,19 @@ def test_a_max_T_above_the_optimum_changes_nothing(axis: AxisModel, distance: fl
             assert not bool(bounded.duration_bound_active) and bool(bounded.feasible)
 
 
+def test_without_a_constant_force_the_searched_optimum_is_max_T() -> None:
+    """A lossy axis without friction or gravity (c4 = 0): its energy falls as T grows, so the
+    search (started at T0 = 1 s, the closed form having none) ends exactly at max_T, reported
+    active; without max_T it is refused (there is no minimum)."""
+    law = get_law("trapezoidal")
+    frictionless = replace(LOSSY, viscous=0.0, resisting_force=0.0)
+    for bound in (2.0, 0.4):
+        found = optimize(frictionless, law, 0.25, "T", t1_ratio=1 / 3, max_duration=bound)
+        assert float(found.move.duration) == bound and bool(found.duration_bound_active)
+    with pytest.raises(InputError, match=r"^c4 = 0\.0: must be > 0 W"):
+        optimize(frictionless, law, 0.25, "T", t1_ratio=1 / 3)
+
+
 def test_a_sweep_is_refused_by_its_first_offending_value() -> None:
     law = get_law("trapezoidal")
     with pytest.raises(InputError, match=r"^t1_ratio = 0\.7: "):
