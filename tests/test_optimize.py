@@ -287,6 +287,52 @@ def test_without_a_constant_force_the_searched_optimum_is_max_T() -> None:
         optimize(frictionless, law, 0.25, "T", t1_ratio=1 / 3)
 
 
+def test_a_max_T_far_below_the_optimum_is_where_the_search_ends() -> None:
+    """A bound below an eighth of the lossless optimum (0.1 s against T0 / 8 = 0.17 s) on the
+    lossy axis: the search's bracket ends at the bound, not at T0 / 8 above it, and T = max_T."""
+    law = get_law("trapezoidal")
+    for mode, ratio in (("T", 1 / 3), ("both", None)):
+        found = optimize(LOSSY, law, 0.25, mode, t1_ratio=ratio, max_duration=0.1)  # type: ignore[arg-type]
+        assert float(found.move.duration) == 0.1 and bool(found.duration_bound_active)
+
+
+@pytest.mark.parametrize("efficiency", [0.9, 0.6, 0.45])
+@pytest.mark.parametrize("distance", [0.03, 1.2])
+def test_the_searched_optimum_is_the_minimum_of_its_energy_to_its_precision(
+    efficiency: float, distance: float
+) -> None:
+    """On a lossy axis (the search path): T* at t1 = T/3, and t1*/T at a fixed T, against bounded
+    scalar minimisation of the round trip's energy (``report``), which shares none of the
+    search's grid or golden section: T* and t1*/T to 2e-6, the energy to 1e-12.  The
+    efficiencies put T* right of its nearest grid point (0.9: 5.40 cells from the bracket's
+    start), just right (0.6: 5.04) and left of it (0.45: 4.81)."""
+    from scipy.optimize import minimize_scalar
+
+    axis, law = replace(AXIS, efficiency=efficiency), get_law("trapezoidal")
+
+    def energy(duration: float, rho: float) -> float:
+        move = law.plan(distance, duration, rho * duration, rho * duration)
+        return float(report(axis, move).energy_round_trip)
+
+    searched = optimize(axis, law, distance, "T", t1_ratio=1 / 3)
+    duration = float(searched.move.duration)
+    reference = minimize_scalar(
+        lambda t: energy(t, 1 / 3),
+        bounds=(0.5 * duration, 2.0 * duration),
+        method="bounded",
+        options={"xatol": 1e-12},
+    )
+    assert duration == pytest.approx(reference.x, rel=2e-6)
+    assert float(searched.energy_round_trip) == pytest.approx(reference.fun, rel=1e-12, abs=0)
+    ramps = optimize(axis, law, distance, "t1", duration=1.2 * duration)
+    rho = float(ramps.move.t1) / float(ramps.move.duration)
+    reference = minimize_scalar(
+        lambda r: energy(1.2 * duration, r), bounds=(5e-3, 0.5), method="bounded", options={"xatol": 1e-12}
+    )
+    assert rho == pytest.approx(reference.x, rel=2e-6)
+    assert float(ramps.energy_round_trip) == pytest.approx(reference.fun, rel=1e-12, abs=0)
+
+
 def test_a_sweep_is_refused_by_its_first_offending_value() -> None:
     law = get_law("trapezoidal")
     with pytest.raises(InputError, match=r"^t1_ratio = 0\.7: "):

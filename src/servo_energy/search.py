@@ -66,7 +66,7 @@ class Objective:
 
     def plan(self, duration: FloatArray, rho: FloatArray | None) -> Move:
         """The move of ``law`` at T = ``duration`` and ``t1 = t3 = rho T``."""
-        if rho is None or not self.law.has_ramp_times:
+        if rho is None:
             return self.law.plan(self.distance, duration)
         ramp = np.asarray(rho) * duration
         return self.law.plan(self.distance, duration, ramp, ramp)
@@ -106,7 +106,6 @@ def searched_timing(
     if not isinstance(law, ThreePhaseLaw):
         raise InputError("vary", mode, f"profile '{law.name}' has no ramp time; vary T")
     rho = np.full(shape, 1.0 / 3.0)
-    found = np.clip(start, bottom, top)
     for _ in range(ROUNDS):
         found = _along_duration(objective, rho, bottom, top)
         rho = _along_rho(objective, found, shape)
