@@ -9,13 +9,14 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from conftest import axes, fresh, log_uniform, quickest_within_torque, shortest_within_torque
+from conftest import PLANTS, axes, fresh, log_uniform, quickest_within_torque, shortest_within_torque
 from servo_energy.coefficients import round_trip
 from servo_energy.energy import motor_peaks, move_energy, report
 from servo_energy.errors import InputError, ProfileError
 from servo_energy.laws import PROFILES, Move, get_law
 from servo_energy.optimize import optimize
 from servo_energy.plant import AxisModel
+from servo_energy.plant_record import load_plant
 from servo_energy.regeneration import Policy
 
 AXIS = AxisModel(0.0066, 0.0117, 95.0, 0.161, 305.5, 0.0, 1.15, 0.726, 3.65)
@@ -331,6 +332,25 @@ def test_the_searched_optimum_is_the_minimum_of_its_energy_to_its_precision(
     )
     assert rho == pytest.approx(reference.x, rel=2e-6)
     assert float(ramps.energy_round_trip) == pytest.approx(reference.fun, rel=1e-12, abs=0)
+
+
+def test_a_searched_ramp_in_the_first_cell_of_the_search_grid() -> None:
+    """The planetary bench made lossy (eta = 0.9; its t1*/T is 0.021 lossless, Table 4), Test t1
+    at T = 3 s: t1*/T lies in the search grid's first cell (5e-3 to 0.050), where the golden
+    section must still bracket it: against bounded scalar minimisation, to 2e-6."""
+    from scipy.optimize import minimize_scalar
+
+    axis = replace(load_plant(PLANTS / "servo_bench_planetary.toml").axis(), efficiency=0.9)
+    law, distance = get_law("trapezoidal"), 100 * np.pi / 3
+
+    def energy(rho: float) -> float:
+        return float(report(axis, law.plan(distance, 3.0, 3.0 * rho, 3.0 * rho)).energy_round_trip)
+
+    found = optimize(axis, law, distance, "t1", duration=3.0)
+    rho = float(found.move.t1) / 3.0
+    reference = minimize_scalar(energy, bounds=(5e-3, 0.5), method="bounded", options={"xatol": 1e-12})
+    assert 5e-3 < reference.x < 5e-3 + (0.5 - 5e-3) / 11
+    assert rho == pytest.approx(reference.x, rel=2e-6)
 
 
 def test_a_sweep_is_refused_by_its_first_offending_value() -> None:
