@@ -334,6 +334,27 @@ def test_the_searched_optimum_is_the_minimum_of_its_energy_to_its_precision(
     assert float(ramps.energy_round_trip) == pytest.approx(reference.fun, rel=1e-12, abs=0)
 
 
+def test_a_lift_without_regeneration_is_searched_above_its_lossless_optimum() -> None:
+    """A lifting axis (400 N of gravity) whose lowering gives nothing back (``consumed``): T* is
+    5 % above the net optimum T0 the search's bracket is placed around, and the search finds it
+    there, against bounded scalar minimisation of the consumed energy, to 2e-6."""
+    from scipy.optimize import minimize_scalar
+
+    axis, law, consumed = replace(AXIS, gravity_force=400.0), get_law("trapezoidal"), Policy("consumed")
+
+    def energy(duration: float) -> float:
+        move = law.plan(0.25, duration, duration / 3, duration / 3)
+        return float(report(axis, move, policy=consumed).energy_round_trip)
+
+    lossless = float(optimize(axis, law, 0.25, "T", t1_ratio=1 / 3).move.duration)
+    found = float(optimize(axis, law, 0.25, "T", t1_ratio=1 / 3, policy=consumed).move.duration)
+    reference = minimize_scalar(
+        energy, bounds=(0.5 * lossless, 2.0 * lossless), method="bounded", options={"xatol": 1e-12}
+    )
+    assert found > 1.04 * lossless
+    assert found == pytest.approx(reference.x, rel=2e-6)
+
+
 def test_a_searched_ramp_in_the_first_cell_of_the_search_grid() -> None:
     """The planetary bench made lossy (eta = 0.9; its t1*/T is 0.021 lossless, Table 4), Test t1
     at T = 3 s: t1*/T lies in the search grid's first cell (5e-3 to 0.050), where the golden
