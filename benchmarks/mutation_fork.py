@@ -473,8 +473,10 @@ def prepare(
     else:  # a default or a constant: every test that runs the module
         covering = {t for tests in lines.values() for t in tests}
     tests = sorted(covering - set(found["failed"]))
-    if not tests:  # a constant of a module none of whose functions the tests run (a table) is read
-        return "uncovered" if module_code is None else "disk"  # by other modules: every test on disk
+    if not tests:
+        # a constant of a module whose functions no test runs (a table other modules read) may
+        # still decide the tests: on disk, against every one of them
+        return "uncovered" if module_code is None else "disk"
     timeout = 10.0 + TIMEOUT_FACTOR * sum(found["durations"].get(t, 0.0) for t in tests)
     return Job(index, swaps, module_code, tests, timeout)
 

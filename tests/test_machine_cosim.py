@@ -56,7 +56,7 @@ def port_powers(steps: int) -> np.ndarray:
         ("rectifier", {}),
         ("rectifier", {"dc_bus.chopper_resistance": 500.0}),
         ("regenerative", {}),
-        ("rectifier", {"dc_bus.substep": None}),  # the FMU's default, 5e-5 s, and the supply's
+        ("rectifier", {"dc_bus.substep": None}),  # its default, 5e-5 s; BusSystem's supply by default
         ("regenerative", {"dc_bus.supply_efficiency": None}),  # the FMU's default, 1
         ("rectifier", {"dc_bus.substep": 1e-3}),  # one sub-step per step
         ("rectifier", {"dc_bus.substep": 3e-3}),  # longer than the step: still one

@@ -65,7 +65,8 @@ class Objective:
     constrained: bool
 
     def plan(self, duration: FloatArray, rho: FloatArray | None) -> Move:
-        """The move of ``law`` at T = ``duration`` and ``t1 = t3 = rho T``."""
+        """The move of ``law`` at T = ``duration`` and ``t1 = t3 = rho T`` (``rho`` None: a law
+        without ramp times; the optimiser refuses a ramp fraction for one before the search)."""
         if rho is None:
             return self.law.plan(self.distance, duration)
         ramp = np.asarray(rho) * duration
