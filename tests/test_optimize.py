@@ -355,20 +355,23 @@ def test_a_lift_without_regeneration_is_searched_above_its_lossless_optimum() ->
     assert found == pytest.approx(reference.x, rel=2e-6)
 
 
-def test_a_searched_ramp_in_the_first_cell_of_the_search_grid() -> None:
+@pytest.mark.parametrize("duration", [3.0, 6.0])
+def test_a_searched_ramp_in_the_first_cell_of_the_search_grid(duration: float) -> None:
     """The planetary bench made lossy (eta = 0.9; its t1*/T is 0.021 lossless, Table 4), Test t1
-    at T = 3 s: t1*/T lies in the search grid's first cell (5e-3 to 0.050), where the golden
-    section must still bracket it: against bounded scalar minimisation, to 2e-6."""
+    at T = 3 s and 6 s: t1*/T (0.020, 0.010) lies in the search grid's first cell (5e-3 to 0.050),
+    the grid's best point its end and its start, where the golden section must still bracket it:
+    against bounded scalar minimisation, to 2e-6."""
     from scipy.optimize import minimize_scalar
 
     axis = replace(load_plant(PLANTS / "servo_bench_planetary.toml").axis(), efficiency=0.9)
     law, distance = get_law("trapezoidal"), 100 * np.pi / 3
 
     def energy(rho: float) -> float:
-        return float(report(axis, law.plan(distance, 3.0, 3.0 * rho, 3.0 * rho)).energy_round_trip)
+        move = law.plan(distance, duration, duration * rho, duration * rho)
+        return float(report(axis, move).energy_round_trip)
 
-    found = optimize(axis, law, distance, "t1", duration=3.0)
-    rho = float(found.move.t1) / 3.0
+    found = optimize(axis, law, distance, "t1", duration=duration)
+    rho = float(found.move.t1) / duration
     reference = minimize_scalar(energy, bounds=(5e-3, 0.5), method="bounded", options={"xatol": 1e-12})
     assert 5e-3 < reference.x < 5e-3 + (0.5 - 5e-3) / 11
     assert rho == pytest.approx(reference.x, rel=2e-6)
