@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 import pytest
@@ -297,6 +299,14 @@ def test_a_max_T_far_below_the_optimum_is_where_the_search_ends() -> None:
         assert float(found.move.duration) == 0.1 and bool(found.duration_bound_active)
 
 
+def bounded_minimum(f: Callable[[float], float], low: float, high: float) -> Any:
+    """The minimum of ``f`` on ``[low, high]`` by bounded scalar minimisation (``.x``, ``.fun``),
+    to 1e-12: far from the search's grid and golden section."""
+    from scipy.optimize import minimize_scalar
+
+    return minimize_scalar(f, bounds=(low, high), method="bounded", options={"xatol": 1e-12})
+
+
 @pytest.mark.parametrize("efficiency", [0.9, 0.6, 0.45])
 @pytest.mark.parametrize("distance", [0.03, 1.2])
 def test_the_searched_optimum_is_the_minimum_of_its_energy_to_its_precision(
@@ -307,8 +317,6 @@ def test_the_searched_optimum_is_the_minimum_of_its_energy_to_its_precision(
     search's grid or golden section: T* and t1*/T to 2e-6, the energy to 1e-12.  The
     efficiencies put T* right of its nearest grid point (0.9: 5.40 cells from the bracket's
     start), just right (0.6: 5.04) and left of it (0.45: 4.81)."""
-    from scipy.optimize import minimize_scalar
-
     axis, law = replace(AXIS, efficiency=efficiency), get_law("trapezoidal")
 
     def energy(duration: float, rho: float) -> float:
@@ -317,19 +325,12 @@ def test_the_searched_optimum_is_the_minimum_of_its_energy_to_its_precision(
 
     searched = optimize(axis, law, distance, "T", t1_ratio=1 / 3)
     duration = float(searched.move.duration)
-    reference = minimize_scalar(
-        lambda t: energy(t, 1 / 3),
-        bounds=(0.5 * duration, 2.0 * duration),
-        method="bounded",
-        options={"xatol": 1e-12},
-    )
+    reference = bounded_minimum(lambda t: energy(t, 1 / 3), 0.5 * duration, 2.0 * duration)
     assert duration == pytest.approx(reference.x, rel=2e-6)
     assert float(searched.energy_round_trip) == pytest.approx(reference.fun, rel=1e-12, abs=0)
     ramps = optimize(axis, law, distance, "t1", duration=1.2 * duration)
     rho = float(ramps.move.t1) / float(ramps.move.duration)
-    reference = minimize_scalar(
-        lambda r: energy(1.2 * duration, r), bounds=(5e-3, 0.5), method="bounded", options={"xatol": 1e-12}
-    )
+    reference = bounded_minimum(lambda r: energy(1.2 * duration, r), 5e-3, 0.5)
     assert rho == pytest.approx(reference.x, rel=2e-6)
     assert float(ramps.energy_round_trip) == pytest.approx(reference.fun, rel=1e-12, abs=0)
 
@@ -338,8 +339,6 @@ def test_a_lift_without_regeneration_is_searched_above_its_lossless_optimum() ->
     """A lifting axis (400 N of gravity) whose lowering gives nothing back (``consumed``): T* is
     5 % above the net optimum T0 the search's bracket is placed around, and the search finds it
     there, against bounded scalar minimisation of the consumed energy, to 2e-6."""
-    from scipy.optimize import minimize_scalar
-
     axis, law, consumed = replace(AXIS, gravity_force=400.0), get_law("trapezoidal"), Policy("consumed")
 
     def energy(duration: float) -> float:
@@ -348,9 +347,7 @@ def test_a_lift_without_regeneration_is_searched_above_its_lossless_optimum() ->
 
     lossless = float(optimize(axis, law, 0.25, "T", t1_ratio=1 / 3).move.duration)
     found = float(optimize(axis, law, 0.25, "T", t1_ratio=1 / 3, policy=consumed).move.duration)
-    reference = minimize_scalar(
-        energy, bounds=(0.5 * lossless, 2.0 * lossless), method="bounded", options={"xatol": 1e-12}
-    )
+    reference = bounded_minimum(energy, 0.5 * lossless, 2.0 * lossless)
     assert found > 1.04 * lossless
     assert found == pytest.approx(reference.x, rel=2e-6)
 
@@ -361,8 +358,6 @@ def test_a_searched_ramp_in_the_first_cell_of_the_search_grid(duration: float) -
     at T = 3 s and 6 s: t1*/T (0.020, 0.010) lies in the search grid's first cell (5e-3 to 0.050),
     the grid's best point its end and its start, where the golden section must still bracket it:
     against bounded scalar minimisation, to 2e-6."""
-    from scipy.optimize import minimize_scalar
-
     axis = replace(load_plant(PLANTS / "servo_bench_planetary.toml").axis(), efficiency=0.9)
     law, distance = get_law("trapezoidal"), 100 * np.pi / 3
 
@@ -372,7 +367,7 @@ def test_a_searched_ramp_in_the_first_cell_of_the_search_grid(duration: float) -
 
     found = optimize(axis, law, distance, "t1", duration=duration)
     rho = float(found.move.t1) / duration
-    reference = minimize_scalar(energy, bounds=(5e-3, 0.5), method="bounded", options={"xatol": 1e-12})
+    reference = bounded_minimum(energy, 5e-3, 0.5)
     assert 5e-3 < reference.x < 5e-3 + (0.5 - 5e-3) / 11
     assert rho == pytest.approx(reference.x, rel=2e-6)
 
