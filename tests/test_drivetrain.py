@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import math
+from dataclasses import astuple
 
+import numpy as np
 import pytest
 
 from conftest import PLANTS
 from servo_energy.coefficients import move_coefficients, round_trip
 from servo_energy.cycle import CycleSettings, plan_cycle
 from servo_energy.drive.components import CascadeDrive, DcBus, LossyTransmission
-from servo_energy.drive.drivetrain import Drivetrain, DrivetrainParameters
+from servo_energy.drive.drivetrain import Drivetrain, DrivetrainParameters, axis_model
 from servo_energy.drive.parameters import Parameter, record_values
 from servo_energy.energy import move_energy
 from servo_energy.errors import InputError
@@ -214,6 +216,59 @@ def test_a_cascade_drive_refuses_a_gain_or_a_limit_by_name(field: str, value: fl
     assert str(refused.value).startswith(f"drive.{field} = {value:g}")
 
 
+def after_steps(values: dict, step: float, count: int) -> tuple[float, ...]:  # type: ignore[type-arg]
+    """The state and energy account after ``count`` communication steps of ``step`` s along the
+    first move of a cartesian cycle (a belt)."""
+    record = load_plant(PLANTS / "cartesian_axis.toml")
+    cycle = plan_cycle(CycleSettings("trapezoidal", 0.25, duration=0.8, t1=0.2), record.axis())
+    plant = Drivetrain(DrivetrainParameters("belt", values))
+    plant.start(*cycle.at_time(0.0)[:3])
+    for n in range(count):
+        plant.step(step, *cycle.at_time((n + 1) * step)[:3])
+    return astuple(plant.state) + astuple(plant.energy)
+
+
+def test_a_step_runs_its_length_over_the_substep_rounded_and_at_least_one_substep() -> None:
+    """The inner loops run ``max(1, round(step / substep))`` times a communication step, each
+    ``step / count`` long: sub-steps that round to the same count give the same plant to the last
+    bit, and a different count does not.  1 ms over 0.1 ms is 9.999999999999998 in floating point:
+    ten sub-steps, as over 0.099 ms (10.1), not the nine of 0.106 ms (9.4)."""
+    values = record_values(load_plant(PLANTS / "cartesian_axis.toml"))
+
+    def run(step: float, substep: float) -> tuple[float, ...]:
+        return after_steps({**values, "drive.substep": substep}, step, 20)
+
+    assert run(1e-3, 1e-4) == run(1e-3, 0.99e-4) != run(1e-3, 1.06e-4)
+    # a step shorter than the sub-step is one sub-step of its own length (0.5 and 0.83 of one)
+    assert run(5e-5, 1e-4) == run(5e-5, 6e-5) != run(5e-5, 2.6e-5) == run(5e-5, 2.4e-5)
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+@pytest.mark.parametrize("moving", ["v_ref", "a_ref", "previous v_ref", "previous a_ref"])
+def test_the_position_window_acts_only_when_both_references_are_at_rest(moving: str, sign: float) -> None:
+    """The drive is in position only when the references at the step's start and end have zero
+    speed and acceleration: 0.1 mm off the references, with any one of the four non-zero, of
+    either sign, a window wider than the whole axis changes nothing.  At rest it holds: the plant
+    stays put inside the wide window and moves towards the reference outside a window of 1 nm."""
+    values = record_values(load_plant(PLANTS / "cartesian_axis.toml"))
+    start, end = [1e-4, 0.0, 0.0], [1e-4, 0.0, 0.0]  # 0.1 mm off the plant, which starts at 0
+    names = {"v_ref": (end, 1), "a_ref": (end, 2), "previous v_ref": (start, 1), "previous a_ref": (start, 2)}
+    references, index = names[moving]
+    references[index] = sign * 1e-3  # m/s or m/s^2: well inside the current limit
+
+    def step(window: float, start: list[float], end: list[float]) -> tuple[float, ...]:
+        plant = Drivetrain(DrivetrainParameters("belt", {**values, "drive.position_window": window}))
+        plant.start(*start)
+        plant.step(1e-3, *end)
+        return astuple(plant.state) + astuple(plant.energy)
+
+    assert step(1e-9, start, end) == step(10.0, start, end)
+    start[index] = end[index] = 0.0
+    held, moved = step(10.0, start, end), step(1e-9, start, end)
+    assert step(1e-4, start, end) == held  # the window's edge is inside it
+    assert held[:2] == (0.0, 0.0) and moved[0] > 0.0  # current, speed: held; the drive pushes
+
+
 def test_in_position_the_drive_does_not_hunt() -> None:
     record = load_plant(PLANTS / "cartesian_axis.toml")
     values = record_values(record)
@@ -298,6 +353,58 @@ def test_optional_ratings_are_passed_on_and_zero_where_absent() -> None:
     assert bench.motor.rated_torque is None and table.motor.rated_torque is not None
     assert bench.motor.inductance is None and table.motor.inductance is not None
     assert bench.motor.max_speed is None
+
+
+@pytest.mark.parametrize(
+    ("record", "changes"),
+    [
+        ("index_table", {"load.unbalance_angle": 0.4, "motor.max_speed": 0.0}),
+        ("cartesian_axis", {"load.incline": 0.2, "transmission.inertia": 3e-5, "brake.torque": 7.0}),
+    ],
+)
+def test_the_axis_model_is_the_load_side_of_the_simulated_drivetrain(record: str, changes: dict) -> None:  # type: ignore[type-arg]
+    """The closed form's load-side model and the simulated plant's motor-side one are written
+    apart; they must describe one machine: ``j_m = j_rotor + j_transmission``, ``M Kr^2`` the
+    load's inertia at the motor, ``Kr (f_c + T_l)`` and ``Kr^2 f_v`` the friction there, ``Kr
+    G(q)`` the holding gravity torque at every ``q`` (an unbalance's angle included), and the
+    motor limits: a speed limit of 0 is none (None, the drive's inf), the torque limit the drive's
+    current limit times K_t."""
+    plant_record = load_plant(PLANTS / f"{record}.toml")
+    values = record_values(plant_record) | changes
+    parameters = DrivetrainParameters(plant_record.transmission.kind, values)
+    axis, plant = parameters.axis(), Drivetrain(parameters)
+    kr = axis.ratio
+    assert kr == plant.ratio
+    assert axis.motor_inertia == pytest.approx(plant.rotor_inertia, rel=1e-15, abs=0.0)
+    assert axis.motor_inertia > values["motor.inertia"]
+    assert axis.load_inertia * kr**2 == pytest.approx(plant.load_inertia, rel=1e-15, abs=0.0)
+    assert axis.resisting_force * kr == pytest.approx(plant.friction.breakaway, rel=1e-15, abs=0.0)
+    assert axis.viscous * kr**2 == pytest.approx(plant.friction.viscous, rel=1e-15, abs=0.0)
+    assert axis.efficiency == plant.transmission.efficiency
+    for theta in (0.0, 30.0, 77.0):
+        holding = plant.transmission.gravity_torque(theta, theta)
+        assert kr * float(axis.gravity(kr * theta)) == pytest.approx(holding, rel=1e-12, abs=1e-15)
+    assert (axis.max_speed or math.inf) == plant.drive.max_speed
+    assert axis.max_torque == pytest.approx(plant.drive.current_limit * plant.winding.torque_constant)
+    assert axis.rated_torque == (values["motor.rated_torque"] or None)
+
+
+def test_a_swept_axis_model_is_the_axis_model_of_each_point() -> None:
+    """Values as arrays (a design sweep) give, point by point, the axis model of the scalars; a
+    motor limit of 0 is inf there (None for one plant)."""
+    values = record_values(load_plant(PLANTS / "index_table.toml"))
+    swept = {
+        **values,
+        "motor.max_torque": np.array([0.0, 4.5, 6.0]),
+        "load.unbalance": np.array([0.2, 0.8, 0.0]),
+        "load.unbalance_angle": np.array([0.3, -1.0, 0.0]),
+    }
+    model = axis_model("gear", swept)
+    for n in range(3):
+        point = axis_model("gear", {name: np.asarray(v)[n] if np.ndim(v) else v for name, v in swept.items()})
+        assert float(model.gravity(0.5)[n]) == pytest.approx(float(point.gravity(0.5)), rel=1e-15, abs=0.0)
+        assert model.max_torque[n] == (point.max_torque or math.inf)  # type: ignore[index]
+    assert axis_model("gear", values | {"motor.max_torque": 0.0}).max_torque is None
 
 
 def test_closed_form_of_the_plant_parameters_equals_the_records() -> None:

@@ -39,13 +39,14 @@ FMI_ERROR = 3
 
 
 def specification_run(
-    scenario_path: Path, step: float = 1e-3
+    scenario_path: Path, step: float = 1e-3, changes: dict[str, float] | None = None
 ) -> tuple[dict[str, float], np.ndarray, np.ndarray]:
-    """(parameters, references per step, the Python drivetrain's outputs per step) of one round trip."""
+    """(parameters, references per step, the Python drivetrain's outputs per step) of one round trip,
+    the scenario's parameter values updated by ``changes``."""
     scenario = load_scenario(scenario_path)
     point = scenario.points()[len(scenario.points()) // 2]
     kind = scenario.plant.transmission.kind
-    values = {**record_values(scenario.plant), **scenario.parameters}
+    values = {**record_values(scenario.plant), **scenario.parameters, **(changes or {})}
     parameters = DrivetrainParameters(kind, values)
     settings = scenario.cycle(point)
     cycle = plan_cycle(settings, parameters.axis())
@@ -102,6 +103,41 @@ def test_compiled_plant_equals_the_python_specification(fmus: Path, scenario: Pa
     # and the balance closes in the compiled plant
     electrical = np.max(np.abs(compiled[:, OUTPUTS.index("energy_electrical")]))
     assert np.max(np.abs(compiled[:, OUTPUTS.index("energy_balance_residual")])) <= 1e-12 * electrical
+
+
+OFF_DEFAULTS = {
+    "drive.position_gain": 45.0,  # 1/s
+    "drive.speed_bandwidth": 150.0,  # rad/s: its integral gain 37.5 /s is not a whole number
+    "drive.current_bandwidth": 2500.0,  # rad/s
+    "drive.position_window": 2e-5,  # rad
+    "drive.current_limit": 1.2,  # A: binds (the move draws up to 1.36 A without it)
+    "drive.inverter_efficiency": 0.95,
+    "drive.substep": 2e-4,  # s
+    "dc_bus.capacitance": 1.5e-3,  # F
+    "dc_bus.supply_voltage": 560.0,  # V
+    "dc_bus.supply_resistance": 0.4,  # Ohm
+    "dc_bus.chopper_on": 620.0,  # V
+    "dc_bus.chopper_resistance": 40.0,  # Ohm
+    "load.unbalance_angle": 0.3,  # rad
+    "brake.torque": 2.0,  # N m, load side
+    "brake.torque_constant": 0.5,  # N m/A
+    "brake.resistance": 2.0,  # Ohm
+}
+
+
+def test_compiled_plant_with_every_drive_bus_and_brake_value_off_its_default_equals_the_specification(
+    fmus: Path,
+) -> None:
+    """The shipped scenarios leave the drive's gains, window, limit and sub-step, the bus and the
+    brake motor at their defaults; here every one differs (the unbalanced index table, its fixture
+    tilted 0.3 rad), so a value the compiled plant ignored or read as another would show."""
+    scenario = ROOT / "scenarios" / "index_table_test_T.toml"
+    parameters, references, specification = specification_run(scenario, changes=OFF_DEFAULTS)
+    compiled = compiled_run(fmus / "gear" / "ServoPlant.fmu", parameters, references, 1e-3)
+    assert_same_traces(compiled, specification)
+    assert specification[-1, OUTPUTS.index("energy_brake")] > 0.0
+    # the limit binds: the peak current falls from 1.36 A to within 2 % of the 1.2 A command limit
+    assert 1.2 < np.max(np.abs(specification[:, OUTPUTS.index("motor_current")])) < 1.2 * 1.02
 
 
 @pytest.mark.parametrize(
