@@ -148,6 +148,30 @@ MUTANTS = (
         "",
     ),
     Mutant(
+        "the unbalance's angle not read",
+        "drivetrain.c",
+        "dt->transmission.unbalance_angle = p[P_LOAD_UNBALANCE_ANGLE];",
+        "dt->transmission.unbalance_angle = 0.0;",
+    ),
+    Mutant(
+        "the current limit parameter ignored",
+        "drivetrain.c",
+        "current_limit = p[P_DRIVE_CURRENT_LIMIT];",
+        "current_limit = 0.0;",
+    ),
+    Mutant(
+        "the brake motor's torque constant taken as the motor's",
+        "drivetrain.c",
+        "p[P_BRAKE_TORQUE_CONSTANT] != 0.0 ? p[P_BRAKE_TORQUE_CONSTANT] : dt->winding.torque_constant;",
+        "dt->winding.torque_constant;",
+    ),
+    Mutant(
+        "the brake motor's resistance taken as the motor's",
+        "drivetrain.c",
+        "dt->brake_motor.resistance = p[P_BRAKE_RESISTANCE] != 0.0 ? p[P_BRAKE_RESISTANCE] : resistance;",
+        "dt->brake_motor.resistance = resistance;",
+    ),
+    Mutant(
         "a zero parameter accepted where it must be > 0",
         "fmi2_slave.c",
         'if (v->bound == BOUND_POSITIVE && !(value > 0.0)) return snprintf(reason, size, "must be > 0"), 1;',

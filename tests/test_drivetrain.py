@@ -269,6 +269,36 @@ def test_the_position_window_acts_only_when_both_references_are_at_rest(moving: 
     assert held[:2] == (0.0, 0.0) and moved[0] > 0.0  # current, speed: held; the drive pushes
 
 
+def test_the_inverter_applies_at_most_the_bus_voltage() -> None:
+    """The cartesian move at T = 0.8 s needs up to 71 V at the motor (K_e w + R i): a 540 V bus
+    gives it and the axis ends within 4 um of its target; a 40 V bus cannot, so the applied voltage
+    stays within the bus's, the axis lags and ends millimetres short, and the balances still
+    close."""
+    record = load_plant(PLANTS / "cartesian_axis.toml")
+    cycle = plan_cycle(CycleSettings("trapezoidal", 0.25, duration=0.8, t1=0.8 / 3, dwell=0.2), record.axis())
+    step = 1e-3
+
+    def run(supply: float) -> tuple[Drivetrain, float, float]:
+        """The plant after the cycle on a ``supply`` V bus; the largest |u| and bus voltage, V."""
+        values = record_values(record) | {"dc_bus.supply_voltage": supply}
+        plant = Drivetrain(DrivetrainParameters("belt", values))
+        plant.start(*cycle.at_time(0.0)[:3])
+        applied = bus = 0.0
+        for n in range(round(cycle.duration / step)):
+            plant.step(step, *cycle.at_time((n + 1) * step)[:3])
+            applied, bus = max(applied, abs(plant.state.voltage)), max(bus, plant.state.bus_voltage)
+        return plant, applied, bus
+
+    strong, needed, _ = run(540.0)
+    assert 70.0 < needed < 72.0 and abs(strong.position) < 4e-6
+    start = Drivetrain(DrivetrainParameters("belt", record_values(record) | {"dc_bus.supply_voltage": 40.0}))
+    weak, applied, bus = run(40.0)
+    assert applied <= bus < 41.0
+    assert abs(weak.position) > 1e-3
+    assert abs(motor_balance(weak)) <= 1e-9 * weak.energy.electrical
+    assert abs(bus_balance(weak, start.capacitor_energy)) <= 1e-9 * weak.energy.grid
+
+
 def test_in_position_the_drive_does_not_hunt() -> None:
     record = load_plant(PLANTS / "cartesian_axis.toml")
     values = record_values(record)
