@@ -425,7 +425,7 @@ def test_a_swept_axis_model_is_the_axis_model_of_each_point() -> None:
     values = record_values(load_plant(PLANTS / "index_table.toml"))
     swept = {
         **values,
-        "motor.max_torque": np.array([0.0, 4.5, 6.0]),
+        "motor.max_torque": np.array([0.0, 0.8, 6.0]),  # N m
         "load.unbalance": np.array([0.2, 0.8, 0.0]),
         "load.unbalance_angle": np.array([0.3, -1.0, 0.0]),
     }
