@@ -419,6 +419,17 @@ def test_the_axis_model_is_the_load_side_of_the_simulated_drivetrain(record: str
     assert axis.rated_torque == (values["motor.rated_torque"] or None)
 
 
+def test_an_unset_inductance_is_the_resistance_times_one_millisecond() -> None:
+    """``motor.inductance = 0`` (the paper gives none) is the estimate ``L = R x 1 ms``: an
+    electrical time constant ``L/R`` of 1 ms; a value set is taken as it is."""
+    values = record_values(load_plant(PLANTS / "cartesian_axis.toml"))
+    assert values["motor.inductance"] == 0.0 and values["motor.resistance"] == 3.65
+    estimated = Drivetrain(DrivetrainParameters("belt", values)).winding
+    assert estimated.inductance / estimated.resistance == pytest.approx(1e-3, rel=1e-15, abs=0.0)
+    given = Drivetrain(DrivetrainParameters("belt", values | {"motor.inductance": 2e-3})).winding
+    assert given.inductance == 2e-3
+
+
 def test_a_swept_axis_model_is_the_axis_model_of_each_point() -> None:
     """Values as arrays (a design sweep) give, point by point, the axis model of the scalars; a
     motor limit of 0 is inf there (None for one plant)."""
