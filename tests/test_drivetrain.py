@@ -299,6 +299,16 @@ def test_the_inverter_applies_at_most_the_bus_voltage() -> None:
     assert abs(bus_balance(weak, start.capacitor_energy)) <= 1e-9 * weak.energy.grid
 
 
+def test_the_inner_loops_stability_bounds_include_their_edge() -> None:
+    """``bandwidth x substep <= 1`` and ``L/R >= substep`` are accepted at equality (the cartesian
+    axis, R = 3.65 ohm, sub-step 0.25 ms: 4000 rad/s, L = 0.9125 mH); just past them they are
+    refused (the parametrised refusals above)."""
+    values = record_values(load_plant(PLANTS / "cartesian_axis.toml"))
+    for edge in ({"drive.current_bandwidth": 4000.0}, {"motor.inductance": 9.125e-4}):
+        plant = Drivetrain(DrivetrainParameters("belt", values | edge))
+        assert plant.substep == 2.5e-4
+
+
 def test_in_position_the_drive_does_not_hunt() -> None:
     record = load_plant(PLANTS / "cartesian_axis.toml")
     values = record_values(record)
@@ -318,6 +328,8 @@ def test_in_position_the_drive_does_not_hunt() -> None:
         ({"drive.inverter_efficiency": 1.5}, "drive.inverter_efficiency"),
         ({"dc_bus.chopper_on": 500.0}, "dc_bus.chopper_on"),
         ({"drive.current_bandwidth": 1e5}, "drive.current_bandwidth"),
+        ({"drive.current_bandwidth": 4400.0}, "drive.current_bandwidth"),  # x 0.25 ms = 1.1
+        ({"motor.inductance": 9.12490875e-4}, "motor.inductance"),  # L/R 1e-5 short of 0.25 ms
         ({"load.inertia": 1.0}, "load.inertia"),
         ({"no.such": 1.0}, "no.such"),
     ],
