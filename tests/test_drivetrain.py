@@ -299,6 +299,19 @@ def test_the_inverter_applies_at_most_the_bus_voltage() -> None:
     assert abs(bus_balance(weak, start.capacitor_energy)) <= 1e-9 * weak.energy.grid
 
 
+def test_a_gear_refuses_an_incline_of_either_sign_and_either_bus_is_taken() -> None:
+    """An incline is a linear axis's (a gear's gravity is its unbalance): refused on the index
+    table up or down.  ``dc_bus.external`` is 0 (the plant's own bus) or 1 (an external link)."""
+    values = record_values(load_plant(PLANTS / "index_table.toml"))
+    for incline in (0.1, -0.1):
+        with pytest.raises(InputError) as error:
+            DrivetrainParameters("gear", values | {"load.incline": incline})
+        assert error.value.field == "load.incline"
+    for external in (0.0, 1.0):
+        plant = Drivetrain(DrivetrainParameters("gear", values | {"dc_bus.external": external}))
+        assert plant.external == (external == 1.0)
+
+
 def test_the_inner_loops_stability_bounds_include_their_edge() -> None:
     """``bandwidth x substep <= 1`` and ``L/R >= substep`` are accepted at equality (the cartesian
     axis, R = 3.65 ohm, sub-step 0.25 ms: 4000 rad/s, L = 0.9125 mH); just past them they are
@@ -331,6 +344,9 @@ def test_in_position_the_drive_does_not_hunt() -> None:
         ({"drive.current_bandwidth": 4400.0}, "drive.current_bandwidth"),  # x 0.25 ms = 1.1
         ({"motor.inductance": 9.12490875e-4}, "motor.inductance"),  # L/R 1e-5 short of 0.25 ms
         ({"load.inertia": 1.0}, "load.inertia"),
+        ({"load.unbalance": 0.3}, "load.unbalance"),  # a gear's only
+        ({"load.unbalance_angle": -0.5}, "load.unbalance_angle"),  # negative: refused too
+        ({"dc_bus.external": 0.5}, "dc_bus.external"),
         ({"no.such": 1.0}, "no.such"),
     ],
 )
