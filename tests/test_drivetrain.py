@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import astuple
 
 import numpy as np
@@ -10,7 +11,7 @@ import pytest
 
 from conftest import PLANTS
 from servo_energy.coefficients import move_coefficients, round_trip
-from servo_energy.cycle import CycleSettings, plan_cycle
+from servo_energy.cycle import Cycle, CycleSettings, plan_cycle
 from servo_energy.drive.components import CascadeDrive, DcBus, LossyTransmission
 from servo_energy.drive.drivetrain import Drivetrain, DrivetrainParameters, axis_model
 from servo_energy.drive.parameters import Parameter, record_values
@@ -20,12 +21,23 @@ from servo_energy.laws import get_law
 from servo_energy.plant_record import load_plant
 
 
-def simulate(kind: str, values: dict, cycle, step: float = 1e-3) -> Drivetrain:  # type: ignore[no-untyped-def,type-arg]
+def simulate(
+    kind: str,
+    values: dict[str, float],
+    cycle: Cycle,
+    step: float = 1e-3,
+    steps: int | None = None,
+    watch: Callable[[Drivetrain], None] | None = None,
+) -> Drivetrain:
+    """The plant after ``steps`` communication steps of ``step`` s along ``cycle`` (all of it when
+    None), ``watch`` called with it after each."""
     plant = Drivetrain(DrivetrainParameters(kind, values))
     plant.start(*cycle.at_time(0.0)[:3])
-    for n in range(round(cycle.duration / step)):
+    for n in range(round(cycle.duration / step) if steps is None else steps):
         q, v, a, _ = cycle.at_time((n + 1) * step)
         plant.step(step, q, v, a)
+        if watch is not None:
+            watch(plant)
     return plant
 
 
@@ -221,10 +233,7 @@ def after_steps(values: dict, step: float, count: int) -> tuple[float, ...]:  # 
     first move of a cartesian cycle (a belt)."""
     record = load_plant(PLANTS / "cartesian_axis.toml")
     cycle = plan_cycle(CycleSettings("trapezoidal", 0.25, duration=0.8, t1=0.2), record.axis())
-    plant = Drivetrain(DrivetrainParameters("belt", values))
-    plant.start(*cycle.at_time(0.0)[:3])
-    for n in range(count):
-        plant.step(step, *cycle.at_time((n + 1) * step)[:3])
+    plant = simulate("belt", values, cycle, step, steps=count)
     return astuple(plant.state) + astuple(plant.energy)
 
 
@@ -276,27 +285,25 @@ def test_the_inverter_applies_at_most_the_bus_voltage() -> None:
     close."""
     record = load_plant(PLANTS / "cartesian_axis.toml")
     cycle = plan_cycle(CycleSettings("trapezoidal", 0.25, duration=0.8, t1=0.8 / 3, dwell=0.2), record.axis())
-    step = 1e-3
 
-    def run(supply: float) -> tuple[Drivetrain, float, float]:
-        """The plant after the cycle on a ``supply`` V bus; the largest |u| and bus voltage, V."""
+    def run(supply: float) -> tuple[Drivetrain, float, float, float]:
+        """The plant after the cycle on a ``supply`` V bus; the largest |u| and bus voltage, V;
+        the capacitor's energy at the start, J."""
         values = record_values(record) | {"dc_bus.supply_voltage": supply}
-        plant = Drivetrain(DrivetrainParameters("belt", values))
-        plant.start(*cycle.at_time(0.0)[:3])
-        applied = bus = 0.0
-        for n in range(round(cycle.duration / step)):
-            plant.step(step, *cycle.at_time((n + 1) * step)[:3])
-            applied, bus = max(applied, abs(plant.state.voltage)), max(bus, plant.state.bus_voltage)
-        return plant, applied, bus
+        seen: list[tuple[float, float]] = []
+        plant = simulate(
+            "belt", values, cycle, watch=lambda p: seen.append((abs(p.state.voltage), p.state.bus_voltage))
+        )
+        applied, bus = np.max(seen, axis=0)
+        return plant, applied, bus, Drivetrain(DrivetrainParameters("belt", values)).capacitor_energy
 
-    strong, needed, _ = run(540.0)
+    strong, needed, _, _ = run(540.0)
     assert 70.0 < needed < 72.0 and abs(strong.position) < 4e-6
-    start = Drivetrain(DrivetrainParameters("belt", record_values(record) | {"dc_bus.supply_voltage": 40.0}))
-    weak, applied, bus = run(40.0)
+    weak, applied, bus, start = run(40.0)
     assert applied <= bus < 41.0
     assert abs(weak.position) > 1e-3
     assert abs(motor_balance(weak)) <= 1e-9 * weak.energy.electrical
-    assert abs(bus_balance(weak, start.capacitor_energy)) <= 1e-9 * weak.energy.grid
+    assert abs(bus_balance(weak, start)) <= 1e-9 * weak.energy.grid
 
 
 def test_a_gear_refuses_an_incline_of_either_sign_and_either_bus_is_taken() -> None:
@@ -317,9 +324,10 @@ def test_the_inner_loops_stability_bounds_include_their_edge() -> None:
     axis, R = 3.65 ohm, sub-step 0.25 ms: 4000 rad/s, L = 0.9125 mH); just past them they are
     refused (the parametrised refusals above)."""
     values = record_values(load_plant(PLANTS / "cartesian_axis.toml"))
-    for edge in ({"drive.current_bandwidth": 4000.0}, {"motor.inductance": 9.125e-4}):
-        plant = Drivetrain(DrivetrainParameters("belt", values | edge))
-        assert plant.substep == 2.5e-4
+    accepted = Drivetrain(DrivetrainParameters("belt", values | {"drive.current_bandwidth": 4000.0}))
+    assert accepted.drive.current_bandwidth == 4000.0 and accepted.substep == 2.5e-4  # the default
+    accepted = Drivetrain(DrivetrainParameters("belt", values | {"motor.inductance": 9.125e-4}))
+    assert accepted.winding.inductance == 9.125e-4
 
 
 def test_in_position_the_drive_does_not_hunt() -> None:
@@ -476,7 +484,10 @@ def test_a_swept_axis_model_is_the_axis_model_of_each_point() -> None:
     assert axis_model("gear", values | {"motor.max_torque": 0.0}).max_torque is None
 
 
-def test_closed_form_of_the_plant_parameters_equals_the_records() -> None:
+def test_the_fmu_parameters_and_the_record_give_one_axis_model() -> None:
+    """The FMU's parameter values (every parameter, defaults filled) and the record's values give
+    the same closed-form energy (both pass through ``axis_model``; that it is the simulated
+    plant's load side is the load-side test's)."""
     record = load_plant(PLANTS / "servo_bench_planetary.toml")
     axis = DrivetrainParameters("gear", record_values(record)).axis()
     move = get_law("trapezoidal").plan(1.0, 3.0, 1.0)
