@@ -164,7 +164,7 @@ def print_records(record: dict[str, Any]) -> None:
             inner = ", ".join(f"{k}={_show(v)}" for k, v in value.items())
             print(f"{key:<{width}}  {inner}")
         else:
-            unit = UNITS.get(key, "")
+            unit = "" if value is None else UNITS.get(key, "")  # no unit after "-"
             print(f"{key:<{width}}  {_show(value)} {unit}".rstrip())
 
 
