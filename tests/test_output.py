@@ -4,6 +4,7 @@ the human tables show the JSON record's numbers under the right labels."""
 from __future__ import annotations
 
 import json
+import re
 import tomllib
 from typing import Any
 
@@ -17,7 +18,8 @@ from servo_energy.cosim import Trace
 from servo_energy.drive.parameters import record_values
 from servo_energy.energy import report
 from servo_energy.laws import get_law
-from servo_energy.output import UNITS, print_records
+from servo_energy.optimize import optimize
+from servo_energy.output import UNITS, optimum_record, print_records
 from servo_energy.plant_record import load_plant
 from servo_energy.regeneration import BusModel, Policy
 from servo_energy.reproduction import reproduce
@@ -224,6 +226,11 @@ def test_optimum_record_says_which_bound_decided(capsys: pytest.CaptureFixture[s
     assert (hopeless["feasible"], hopeless["unconstrained"]["feasible"]) == (False, False)
 
 
+def column_starts(line: str) -> list[int]:
+    """Where each cell of a table row begins: cells are parted by two spaces or more."""
+    return [match.start() for match in re.finditer(r"(?:^|(?<=  ))\S", line)]
+
+
 def test_reproduction_entries_set_paper_beside_ours(capsys: pytest.CaptureFixture[str]) -> None:
     """Each entry is one published optimum and ours, deviations ours minus paper; the table prints
     them at its precision, a note in parentheses only where the paper's entry has one."""
@@ -269,8 +276,10 @@ def test_reproduction_entries_set_paper_beside_ours(capsys: pytest.CaptureFixtur
         "dE/%",
     ]
     assert footer == "Energies: Table 2 per round trip, Table 4 per move. Reading: docs/reproduction.md"
+    starts = column_starts(header)
     for line, entry in zip(lines, record["entries"], strict=True):
         cells, _, note = line.partition("  (")
+        assert column_starts(cells) == starts, line  # each cell under its label
         table, plant, profile, test, paper_at, ours_at, paper_e, ours_e, dev, dev_percent = cells.split()
         assert (int(table), plant, profile, test) == (
             entry["table"],
@@ -365,3 +374,14 @@ def test_sweep_table_shows_each_point_under_its_column(
         f"({closed['energy_closed_form']:.3f} J), co-simulated {shown} = {cosim[shown]:.4g} s "
         f"({cosim['energy_cosim']:.3f} J); same grid point: {cheapest_closed == cheapest_cosim}"
     )
+
+
+def test_optimum_record_called_without_a_dwell_prices_none() -> None:
+    """The library call ``optimum_record(plant, axis, found)``: no dwell, no duration bound."""
+    plant = load_plant(CARTESIAN)
+    axis = plant.axis()
+    law = get_law("cycloidal", round_trip(axis))
+    found = optimize(axis, law, 0.25, "T", t1_ratio=1 / 3)
+    record = optimum_record(plant, axis, found)
+    assert (record["dwell"], record["max_T"], record["max_T_active"]) == (0.0, None, False)
+    assert record["energy_round_trip"] == float(report(axis, found.move).energy_round_trip)
