@@ -9,6 +9,7 @@ tools; this checks what they read, quickly enough to run under mutation.
 
 from __future__ import annotations
 
+import re
 import zipfile
 from pathlib import Path
 from xml.etree import ElementTree
@@ -16,7 +17,7 @@ from xml.etree import ElementTree
 import pytest
 from fmpy import read_model_description
 
-from conftest import ROOT
+from conftest import PLANTS, ROOT
 from servo_energy.cosim import Component, Connection, Master
 from servo_energy.machine_cosim import machine_system
 from servo_energy.machine_cycle import load_machine_cycle
@@ -49,6 +50,19 @@ def read_value(element: ElementTree.Element) -> float | int | bool:
     return int(text) if kind == "Integer" else float(text)
 
 
+def assert_standard_prefixes(files: dict[str, bytes]) -> None:
+    """Every element is written with the standard's prefix bound to its namespace: OMSimulator
+    matches names such as ``ssd:Component`` literally."""
+    for entry, prefixes in (("SystemStructure.ssd", {"ssd", "ssc", "osp", "oms"}),) + tuple(
+        (name, {"ssv"}) for name in files if name.endswith(".ssv")
+    ):
+        text = files[entry].decode()
+        assert set(re.findall(r"<(\w+):\w+", text)) == prefixes, entry
+        for prefix in prefixes:
+            uri = {"ssd": SSD, "ssc": SSC, "ssv": SSV, "osp": OSP, "oms": OMS}[prefix].strip("{}")
+            assert f'xmlns:{prefix}="{uri}"' in text, (entry, prefix)
+
+
 def assert_package_is_the_system(
     package: Path,
     master: Master,
@@ -60,6 +74,7 @@ def assert_package_is_the_system(
 ) -> None:
     with zipfile.ZipFile(package) as archive:
         files = {entry: archive.read(entry) for entry in archive.namelist()}
+    assert_standard_prefixes(files)
     root = ElementTree.fromstring(files.pop("SystemStructure.ssd"))
     assert (root.tag, root.get("version"), root.get("name")) == (
         f"{SSD}SystemStructureDescription",
@@ -164,6 +179,33 @@ def test_a_machines_package_is_the_system_our_master_runs(fmus: Path, tmp_path: 
             f"{axis}_meter": MACHINE_INSPECTED["meter"],
         }
     assert_package_is_the_system(package, master, stop, "gantry_pick_place", cycle.name, inspected, tmp_path)
+
+
+def test_a_machine_of_belt_and_gear_axes_packs_both_plants(fmus: Path, tmp_path: Path) -> None:
+    """The gantry with its X axis an index table: the belt and the gear build of ServoPlant are two
+    FMUs of one name, and the package must keep both."""
+    machine = (PLANTS / "cartesian_gantry.toml").read_text()
+    for old, new in (("cartesian_axis.toml", "index_table.toml"), ("ballscrew_z.toml", "ballscrew_z.toml")):
+        assert f'plant = "{old}"' in machine
+        machine = machine.replace(f'plant = "{old}"', f'plant = "{PLANTS / new}"')
+    (tmp_path / "machine.toml").write_text(machine)
+    text = (ROOT / "scenarios" / "gantry_pick_place.toml").read_text()
+    cycle_file = tmp_path / "mixed.toml"
+    cycle_file.write_text(
+        text.replace('machine = "../plants/cartesian_gantry.toml"', 'machine = "machine.toml"')
+    )
+    cycle = load_machine_cycle(cycle_file)
+    master, stop = machine_system(cycle, cycle.programmed, fmus)
+    plants = {c.fmu for c in master.components if c.name.endswith("_plant")}
+    assert plants == {fmus / "gear" / "ServoPlant.fmu", fmus / "belt" / "ServoPlant.fmu"}
+    package = export_machine_ssp(cycle, cycle.programmed, fmus, tmp_path / "mixed.ssp")
+    inspected = {"bus": MACHINE_INSPECTED["bus"], "bus_meter": MACHINE_INSPECTED["bus_meter"]}
+    for axis in ("x", "y", "z"):
+        inspected |= {
+            f"{axis}_plant": MACHINE_INSPECTED["plant"],
+            f"{axis}_meter": MACHINE_INSPECTED["meter"],
+        }
+    assert_package_is_the_system(package, master, stop, "mixed", cycle.name, inspected, tmp_path)
 
 
 def test_a_parameter_set_writes_each_type_as_ssp_reads_it(tmp_path: Path) -> None:

@@ -193,6 +193,6 @@ def _parameter_set(component: Component) -> ElementTree.Element:
     for name, value in component.parameters.items():
         parameter = ElementTree.SubElement(parameters, _tag(SSV, "Parameter"), name=name)
         kind = _ssp_type(value)
-        text = str(value).lower() if kind == "Boolean" else str(value) if kind == "Integer" else repr(value)
+        text = str(value).lower() if kind == "Boolean" else repr(value)  # a float's repr reads back exactly
         ElementTree.SubElement(parameter, _tag(SSV, kind), value=text)
     return root
