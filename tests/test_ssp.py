@@ -37,6 +37,12 @@ SSC = "{http://ssp-standard.org/SSP1/SystemStructureCommon}"
 SSV = "{http://ssp-standard.org/SSP1/SystemStructureParameterValues}"
 OSP = "{http://opensimulationplatform.com/SSP/OSPAnnotations}"
 OMS = "{https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd}"
+#: the gantry's inspected outputs: the bus's, and each axis's plant and meter
+GANTRY = {
+    "bus": MACHINE_INSPECTED["bus"],
+    "bus_meter": MACHINE_INSPECTED["bus_meter"],
+    **{f"{axis}_{part}": MACHINE_INSPECTED[part] for axis in "xyz" for part in ("plant", "meter")},
+}
 #: an FMU variable's type as an SSP connector carries it
 CARRIED = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean"}
 
@@ -90,7 +96,8 @@ def assert_package_is_the_system(
     for element, component in zip(elements, master.components, strict=True):
         source = element.get("source", "")
         assert source.startswith("resources/") and element.get("type") == "application/x-fmu-sharedlibrary"
-        assert files[source] == component.fmu.read_bytes(), source
+        same = files[source] == component.fmu.read_bytes()  # not in the assertion: no diff of MBs
+        assert same, source
         used.add(source)
         unpacked = tmp_path / f"{component.name}.fmu"
         unpacked.write_bytes(files[source])
@@ -167,18 +174,18 @@ def test_a_scenarios_package_is_the_system_our_master_runs(name: str, fmus: Path
     assert_package_is_the_system(package, master, stop, name, scenario.name, INSPECTED, tmp_path)
 
 
-def test_a_machines_package_is_the_system_our_master_runs(fmus: Path, tmp_path: Path) -> None:
-    """The gantry: three axes, their meters, the DcBus and the bus meter, on one DC link."""
-    cycle = load_machine_cycle(ROOT / "scenarios" / "gantry_pick_place.toml")
+def assert_machine_package(cycle_file: Path, fmus: Path, tmp_path: Path) -> Master:
+    """Export a machine cycle's package and check it against the machine our master runs."""
+    cycle = load_machine_cycle(cycle_file)
     master, stop = machine_system(cycle, cycle.programmed, fmus)
     package = export_machine_ssp(cycle, cycle.programmed, fmus, tmp_path / "machine.ssp")
-    inspected = {"bus": MACHINE_INSPECTED["bus"], "bus_meter": MACHINE_INSPECTED["bus_meter"]}
-    for axis in ("x", "y", "z"):
-        inspected |= {
-            f"{axis}_plant": MACHINE_INSPECTED["plant"],
-            f"{axis}_meter": MACHINE_INSPECTED["meter"],
-        }
-    assert_package_is_the_system(package, master, stop, "gantry_pick_place", cycle.name, inspected, tmp_path)
+    assert_package_is_the_system(package, master, stop, cycle_file.stem, cycle.name, GANTRY, tmp_path)
+    return master
+
+
+def test_a_machines_package_is_the_system_our_master_runs(fmus: Path, tmp_path: Path) -> None:
+    """The gantry: three axes, their meters, the DcBus and the bus meter, on one DC link."""
+    assert_machine_package(ROOT / "scenarios" / "gantry_pick_place.toml", fmus, tmp_path)
 
 
 def test_a_machine_of_belt_and_gear_axes_packs_both_plants(fmus: Path, tmp_path: Path) -> None:
@@ -186,7 +193,7 @@ def test_a_machine_of_belt_and_gear_axes_packs_both_plants(fmus: Path, tmp_path:
     FMUs of one name, and the package must keep both."""
     machine = (PLANTS / "cartesian_gantry.toml").read_text()
     for old, new in (("cartesian_axis.toml", "index_table.toml"), ("ballscrew_z.toml", "ballscrew_z.toml")):
-        assert f'plant = "{old}"' in machine
+        assert f'plant = "{old}"' in machine  # X swapped, Z's path made absolute
         machine = machine.replace(f'plant = "{old}"', f'plant = "{PLANTS / new}"')
     (tmp_path / "machine.toml").write_text(machine)
     text = (ROOT / "scenarios" / "gantry_pick_place.toml").read_text()
@@ -194,18 +201,9 @@ def test_a_machine_of_belt_and_gear_axes_packs_both_plants(fmus: Path, tmp_path:
     cycle_file.write_text(
         text.replace('machine = "../plants/cartesian_gantry.toml"', 'machine = "machine.toml"')
     )
-    cycle = load_machine_cycle(cycle_file)
-    master, stop = machine_system(cycle, cycle.programmed, fmus)
+    master = assert_machine_package(cycle_file, fmus, tmp_path)
     plants = {c.fmu for c in master.components if c.name.endswith("_plant")}
     assert plants == {fmus / "gear" / "ServoPlant.fmu", fmus / "belt" / "ServoPlant.fmu"}
-    package = export_machine_ssp(cycle, cycle.programmed, fmus, tmp_path / "mixed.ssp")
-    inspected = {"bus": MACHINE_INSPECTED["bus"], "bus_meter": MACHINE_INSPECTED["bus_meter"]}
-    for axis in ("x", "y", "z"):
-        inspected |= {
-            f"{axis}_plant": MACHINE_INSPECTED["plant"],
-            f"{axis}_meter": MACHINE_INSPECTED["meter"],
-        }
-    assert_package_is_the_system(package, master, stop, "mixed", cycle.name, inspected, tmp_path)
 
 
 def test_a_parameter_set_writes_each_type_as_ssp_reads_it(tmp_path: Path) -> None:
