@@ -29,7 +29,7 @@ from ..atomic import write_zip
 from ..names import coordinate
 from ..shipped import folder
 from .c_plant import COMPILED, build_compiled
-from .interfaces import INTERFACES
+from .interfaces import build_interface
 from .model_description import BuildInfo, build_hash_of, complete
 from .slave import COORDINATE_FILE
 
@@ -136,5 +136,5 @@ def _build_python(job: FmuBuild, source: Path, target: Path, info: BuildInfo) ->
         with zipfile.ZipFile(produced) as archive:
             entries = {name: archive.read(name) for name in archive.namelist() if "__pycache__" not in name}
         root = ElementTree.fromstring(entries["modelDescription.xml"])
-        entries["modelDescription.xml"] = complete(root, INTERFACES[job.model], job.kind, info)
+        entries["modelDescription.xml"] = complete(root, build_interface(job.model, job.kind), job.kind, info)
     write_zip(target, entries)

@@ -26,7 +26,7 @@ from ..atomic import write_zip
 from ..drive.parameters import MAX_SUBSTEPS, PARAMETERS
 from ..errors import BuildError
 from .enumerations import TRANSMISSION_KIND
-from .interfaces import INTERFACES, Variable
+from .interfaces import Variable, build_interface
 from .model_description import BuildInfo, complete, skeleton
 from .units import resolve
 
@@ -117,7 +117,7 @@ def _c_number(value: float) -> str:
 
 def variables_header(model: CompiledModel, kind: str | None, guid: str) -> str:
     """``variables.h`` of ``model`` (for the ``kind`` build): its variables in value-reference order."""
-    variables = INTERFACES[model.name]
+    variables = build_interface(model.name, kind)
     bounds = {p.name: p.bound for p in PARAMETERS}
     reals = [v for v in variables if v.kind == "Real"]
     integers = [v for v in variables if v.kind in ("Integer", "Enumeration")]
@@ -135,7 +135,7 @@ def variables_header(model: CompiledModel, kind: str | None, guid: str) -> str:
         limits = f"{_c_number(maximum)}, {_c_number(minimum)}"
         rows.append(f'    {{"{var.name}", {_c_number(start)}, {role}, {bound}, {limits}, "{unit}"}}')
     integer_enums = [f"    I_{v.name.upper().replace('.', '_')} = {k}," for k, v in enumerate(integers)]
-    integer_rows = [_integer_row(v, kind) for v in integers] or ['    {"", 0, 0, 0, ""}']
+    integer_rows = [_integer_row(v) for v in integers] or ['    {"", 0, 0, 0, ""}']
     kind_lines = (
         [f"#define MODEL_KIND {TRANSMISSION_KIND.value(kind)} /* {TRANSMISSION_KIND.legend()} */"]
         if kind is not None
@@ -192,14 +192,13 @@ def variables_header(model: CompiledModel, kind: str | None, guid: str) -> str:
     )
 
 
-def _integer_row(var: Variable, kind: str | None) -> str:
+def _integer_row(var: Variable) -> str:
     """``{name, start, min, max, "allowed"}`` of an Integer (an enumeration's items in words)."""
     enumeration = var.enumeration
     assert enumeration is not None, var.name  # the compiled models' Integers are all enumerations
     items = [f"{k} ({name})" for k, name in enumerate(enumeration.items, start=1)]
     allowed = ", ".join(items[:-1]) + f" or {items[-1]}" if len(items) > 1 else items[0]
-    start = TRANSMISSION_KIND.value(kind) if var.name == "transmission.kind" and kind else int(var.start or 1)
-    return f'    {{"{var.name}", {start}, 1, {len(enumeration.items)}, "{allowed}"}}'
+    return f'    {{"{var.name}", {int(var.start or 1)}, 1, {len(enumeration.items)}, "{allowed}"}}'
 
 
 def build_compiled(
@@ -213,7 +212,7 @@ def build_compiled(
     folder, suffix = _BINARY_FOLDERS[system]
     headers = sorted(p for p in source.iterdir() if p.suffix == ".h")
     files = [*headers, *(source / name for name in model.sources)]
-    variables = INTERFACES[model.name]
+    variables = build_interface(model.name, kind)
     description = complete(
         skeleton(model.name, model.description, variables), variables, kind, info, model.sources
     )

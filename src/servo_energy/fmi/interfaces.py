@@ -9,7 +9,7 @@ so that the EnergyMeter FMU's interpreter never loads numpy.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 from ..drive.parameters import PARAMETERS
@@ -26,6 +26,7 @@ __all__ = [
     "PLANNER",
     "PLANT",
     "Variable",
+    "build_interface",
     "plant_parameters",
 ]
 
@@ -261,3 +262,14 @@ INTERFACES: dict[str, tuple[Variable, ...]] = {
     "DcBus": DC_BUS,
     "AxisSchedule": AXIS_SCHEDULE,
 }
+
+
+def build_interface(model: str, kind: str | None) -> tuple[Variable, ...]:
+    """``model``'s variables as its ``kind`` build declares them: ``transmission.kind`` starts at
+    the build's own kind (a host that applies the description's start values must get a kind the
+    build accepts)."""
+    start = TRANSMISSION_KIND.value(kind) if kind is not None else None
+    return tuple(
+        replace(v, start=start) if v.name == "transmission.kind" and start is not None else v
+        for v in INTERFACES[model]
+    )
