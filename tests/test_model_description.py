@@ -24,8 +24,9 @@ from fmu_host import Loaded
 from servo_energy import __version__
 from servo_energy.fmi.build import BUILDS, FmuBuild, build_hash, default_source
 from servo_energy.fmi.c_plant import COMPILED
-from servo_energy.fmi.enumerations import TRANSMISSION_KIND
+from servo_energy.fmi.enumerations import MOTION_LAW, TRANSMISSION_KIND
 from servo_energy.fmi.interfaces import INTERFACES, Variable
+from servo_energy.fmi.model_description import BuildInfo, build_hash_of, complete, skeleton, value_references
 from servo_energy.fmi.units import resolve
 
 #: SI base units, and each derived unit the FMUs use from its definition (exponents of kg, m, s,
@@ -191,6 +192,8 @@ def test_the_description_records_its_build(fmus: Path, job: FmuBuild) -> None:
     assert guid == "{" + str(uuid.UUID(guid.strip("{}"))) + "}"
     (build,) = root.findall("VendorAnnotations/Tool[@name='servo-energy']/Build")
     assert build.attrib == {"hash": build_hash(default_source()), "kind": job.kind or "any"}
+    with zipfile.ZipFile(job.path(fmus)) as archive:
+        assert build_hash_of(archive.read("modelDescription.xml")) == build.get("hash")
     (experiment,) = root.findall("DefaultExperiment")
     assert experiment.attrib == {"startTime": "0", "stepSize": "0.001"}
     categories = {c.get("name") for c in root.findall("LogCategories/Category")}
@@ -233,3 +236,58 @@ def test_a_compiled_build_takes_the_start_values_it_declares(fmus: Path, job: Fm
     loaded.start(starts)
     assert [entry for entry in loaded.log if entry[0] != 0] == []
     loaded.close()
+
+
+#: a declaration with a variable of each kind, causality and start the FMI 2.0 types allow
+EVERY_KIND = (
+    Variable("gain", "Real", "parameter", "a gain", "1", 0.25),
+    Variable("whole", "Real", "parameter", "an integral Real", "m", 2.0),
+    Variable("force", "Real", "input", "an input without a start", "N"),
+    Variable("speed", "Real", "output", "a Real output", "m/s"),
+    Variable("count", "Integer", "parameter", "an Integer", start=3),
+    Variable("mode", "Integer", "input", "an Integer input"),
+    Variable("law", "Enumeration", "parameter", "a choice", start=2, enumeration=MOTION_LAW),
+    Variable("enabled", "Boolean", "input", "a Boolean input", start=True),
+    Variable("off", "Boolean", "parameter", "a false Boolean", start=False),
+    Variable("done", "Boolean", "output", "a Boolean output"),
+)
+
+
+def test_value_references_count_each_base_type_from_zero() -> None:
+    """Enumerations share the Integers' references."""
+    assert value_references(EVERY_KIND) == {
+        "gain": 0,
+        "whole": 1,
+        "force": 2,
+        "speed": 3,
+        "count": 0,
+        "mode": 1,
+        "law": 2,
+        "enabled": 0,
+        "off": 1,
+        "done": 2,
+    }
+
+
+def test_a_skeleton_of_every_kind_is_valid_fmi_2(tmp_path: Path) -> None:
+    """Types, variabilities and start texts of a compiled FMU's description, for every kind (the
+    shipped compiled FMUs have no Booleans and no plain Integers), valid by fmpy's schema."""
+    info = BuildInfo("0" * 64)
+    description = complete(skeleton("Every", "every kind", EVERY_KIND), EVERY_KIND, None, info)
+    (tmp_path / "modelDescription.xml").write_bytes(description)
+    read = read_model_description(str(tmp_path / "modelDescription.xml"), validate=True)
+    assert [(v.name, v.type, v.variability, v.start) for v in read.modelVariables] == [
+        ("gain", "Real", "fixed", "0.25"),
+        ("whole", "Real", "fixed", "2"),
+        ("force", "Real", "continuous", "0"),
+        ("speed", "Real", "continuous", None),
+        ("count", "Integer", "fixed", "3"),
+        ("mode", "Integer", "discrete", "0"),
+        ("law", "Integer", "fixed", "2"),
+        ("enabled", "Boolean", "discrete", "true"),
+        ("off", "Boolean", "fixed", "false"),
+        ("done", "Boolean", "discrete", None),
+    ]
+    assert [v.valueReference for v in read.modelVariables] == list(value_references(EVERY_KIND).values())
+    assert build_hash_of(description) == "0" * 64
+    assert build_hash_of(b"<fmiModelDescription/>") is None
