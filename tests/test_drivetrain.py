@@ -306,14 +306,29 @@ def test_the_inverter_applies_at_most_the_bus_voltage() -> None:
     assert abs(bus_balance(weak, start)) <= 1e-9 * weak.energy.grid
 
 
-def test_a_gear_refuses_an_incline_of_either_sign_and_either_bus_is_taken() -> None:
-    """An incline is a linear axis's (a gear's gravity is its unbalance): refused on the index
-    table up or down.  ``dc_bus.external`` is 0 (the plant's own bus) or 1 (an external link)."""
+@pytest.mark.parametrize(
+    ("kind", "plant", "field", "value", "scope"),
+    [
+        ("belt", "cartesian_axis.toml", "load.unbalance", 0.3, "a gear only (a rotary load)"),
+        ("belt", "cartesian_axis.toml", "load.unbalance_angle", -0.5, "a gear only (a rotary load)"),
+        ("gear", "index_table.toml", "load.incline", 0.1, "linear axes only (belt, screw, rack)"),
+        ("gear", "index_table.toml", "load.incline", -0.1, "linear axes only (belt, screw, rack)"),
+    ],
+)
+def test_a_load_term_of_the_other_kind_of_axis_is_refused_naming_where_it_belongs(
+    kind: str, plant: str, field: str, value: float, scope: str
+) -> None:
+    """An unbalance is a gear's gravity, an incline a linear axis's: either sign, on the other
+    kind of axis, is refused with the kind it belongs to."""
+    values = record_values(load_plant(PLANTS / plant))
+    with pytest.raises(InputError) as error:
+        DrivetrainParameters(kind, values | {field: value})
+    assert (error.value.field, error.value.value, error.value.reason) == (field, value, scope)
+
+
+def test_either_bus_is_taken() -> None:
+    """``dc_bus.external`` is 0 (the plant's own bus) or 1 (an external link)."""
     values = record_values(load_plant(PLANTS / "index_table.toml"))
-    for incline in (0.1, -0.1):
-        with pytest.raises(InputError) as error:
-            DrivetrainParameters("gear", values | {"load.incline": incline})
-        assert error.value.field == "load.incline"
     for external in (0.0, 1.0):
         plant = Drivetrain(DrivetrainParameters("gear", values | {"dc_bus.external": external}))
         assert plant.external == (external == 1.0)
@@ -352,8 +367,6 @@ def test_in_position_the_drive_does_not_hunt() -> None:
         ({"drive.current_bandwidth": 4400.0}, "drive.current_bandwidth"),  # x 0.25 ms = 1.1
         ({"motor.inductance": 9.12490875e-4}, "motor.inductance"),  # L/R 1e-5 short of 0.25 ms
         ({"load.inertia": 1.0}, "load.inertia"),
-        ({"load.unbalance": 0.3}, "load.unbalance"),  # a gear's only
-        ({"load.unbalance_angle": -0.5}, "load.unbalance_angle"),  # negative: refused too
         ({"dc_bus.external": 0.5}, "dc_bus.external"),
         ({"no.such": 1.0}, "no.such"),
     ],
