@@ -14,7 +14,7 @@ from servo_energy.coefficients import move_coefficients, round_trip
 from servo_energy.cycle import Cycle, CycleSettings, plan_cycle
 from servo_energy.drive.components import CascadeDrive, DcBus, LossyTransmission
 from servo_energy.drive.drivetrain import Drivetrain, DrivetrainParameters, axis_model
-from servo_energy.drive.parameters import Parameter, record_values
+from servo_energy.drive.parameters import DEFAULTS, Parameter, record_values
 from servo_energy.energy import move_energy
 from servo_energy.errors import InputError
 from servo_energy.laws import get_law
@@ -327,11 +327,15 @@ def test_a_load_term_of_the_other_kind_of_axis_is_refused_naming_where_it_belong
 
 
 def test_either_bus_is_taken() -> None:
-    """``dc_bus.external`` is 0 (the plant's own bus) or 1 (an external link)."""
+    """``dc_bus.external`` is 0 (the plant's own bus, its capacitor ``C V^2 / 2`` at the supply's
+    540 V) or 1 (an external link at 560 V, whose capacitor is the DcBus's, not the plant's)."""
     values = record_values(load_plant(PLANTS / "index_table.toml"))
-    for external in (0.0, 1.0):
+    own = 0.5 * DEFAULTS["dc_bus.capacitance"] * DEFAULTS["dc_bus.supply_voltage"] ** 2
+    for external, capacitor in ((0.0, own), (1.0, 0.0)):
         plant = Drivetrain(DrivetrainParameters("gear", values | {"dc_bus.external": external}))
+        plant.start(0.0, 0.0, 0.0, dc_link_voltage=560.0)
         assert plant.external == (external == 1.0)
+        assert plant.capacitor_energy == pytest.approx(capacitor, rel=1e-15, abs=0)
 
 
 def test_the_inner_loops_stability_bounds_include_their_edge() -> None:
