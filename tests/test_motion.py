@@ -238,6 +238,18 @@ def test_a_given_round_trip_keeps_its_times_and_an_optimised_one_is_the_optimum(
     )
 
 
+def test_an_optimised_round_trip_is_the_papers_unconstrained_optimum_even_past_a_limit() -> None:
+    """Timing "t1" at T = 0.52 s on the Cartesian axis: the energy optimum t1* = T/3 (Table 2's
+    Test t1) needs more than the motor's 11.4 N m, and the scenario runs it as the paper does;
+    the constrained optimum (``optimize``'s default) would lengthen the ramps to about 0.199 s."""
+    axis = load_plant(PLANTS / "cartesian_axis.toml").axis()
+    move = plan_cycle(CycleSettings("trapezoidal", 0.25, duration=0.52, timing="t1"), axis).move
+    assert move.t1 == move.t3 == pytest.approx(0.52 / 3.0, rel=1e-4)
+    law = get_law("trapezoidal", round_trip(axis))
+    limited = optimize(axis, law, 0.25, "t1", duration=0.52).move
+    assert float(limited.t1) > 0.19  # the limit binds: the two differ
+
+
 def test_a_round_trips_defaults_are_one_trip_of_one_second_with_ramps_of_a_third() -> None:
     """Unset: T = 1 s, no dwell, one round trip, t1 = t3 = t1_ratio T (T/3, the paper's ramps)
     whether given or optimised; a t1 given, t3 as it."""
