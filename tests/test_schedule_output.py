@@ -29,6 +29,8 @@ from servo_energy.schedule_output import (
 )
 
 GANTRY = ROOT / "scenarios" / "gantry_pick_place.toml"
+#: the screen's time, s: the rate screened / SCREEN_SECONDS is no whole number (so / is not //)
+SCREEN_SECONDS = 0.3
 
 
 def plan_of(cycle: MachineCycle, schedule: Schedule) -> Plan:
@@ -53,7 +55,7 @@ def result() -> ScheduleResult:
         scheduled=plans[1],
         shortest=shortest,
         screened=screened,
-        screen_seconds=0.25,
+        screen_seconds=SCREEN_SECONDS,
         refine_seconds=1.5,
         evaluations=7,
         fractions=fractions[0],
@@ -114,10 +116,10 @@ def test_the_record_is_each_plans_bus_and_the_savings_follow(result: ScheduleRes
     assert record["saving_against_programmed"]["per_cycle"] > 0.0
     assert (record["screened_schedules"], record["screen_s"], record["refine_s"]) == (
         result.screened,
-        0.25,
+        SCREEN_SECONDS,
         1.5,
     )
-    assert record["screened_per_s"] == result.screened / 0.25
+    assert record["screened_per_s"] == result.screened / SCREEN_SECONDS
     assert record["exact_evaluations"] == 7
     assert record["shortest_T_s"] == {m.name: float(result.shortest[k]) for k, m in enumerate(cycle.moves)}
     untimed = schedule_record(replace(result, screen_seconds=0.0))
@@ -164,7 +166,7 @@ def test_the_schedule_table_shows_the_record(
         assert [float(t) for t in times] == pytest.approx(expected, rel=0, abs=5e-4)
     screened, *sweep = rest[6 + len(moves) :]
     assert screened == (
-        f"screened {result.screened} schedules in 0.25 s, refined by 7 exact closed forms in 1.50 s"
+        f"screened {result.screened} schedules in 0.30 s, refined by 7 exact closed forms in 1.50 s"
     )
     assert len(sweep) == len(record["capacitance_sweep"]) == 3
     for line, row in zip(sweep, record["capacitance_sweep"], strict=True):
@@ -173,18 +175,23 @@ def test_the_schedule_table_shows_the_record(
         assert [float(value) for _, value in pairs] == pytest.approx(list(row.values()), rel=5e-4, abs=0)
 
 
-def on_capacitance(cycle: MachineCycle, capacitance: float) -> MachineCycle:
+def on_bus(cycle: MachineCycle, **changes: float) -> MachineCycle:
+    """``cycle`` on its machine's bus with ``changes`` (``capacitance`` in F, ``supply_voltage`` V)."""
     bus = cycle.machine.bus
-    return cycle.with_machine(
-        replace(cycle.machine, bus=replace(bus, bus=replace(bus.bus, capacitance=capacitance)))
-    )
+    return cycle.with_machine(replace(cycle.machine, bus=replace(bus, bus=replace(bus.bus, **changes))))
 
 
+@pytest.mark.parametrize("supply_voltage", [540.0, 450.0])
 def test_a_capacitance_sweep_holds_each_plan_on_each_bus_and_the_chopper_free_capacitance(
-    result: ScheduleResult,
+    result: ScheduleResult, supply_voltage: float
 ) -> None:
     """More capacitance stores more of the regenerated energy: less in the chopper, less from the
-    grid.  At the capacitance named chopper-free each plan burns nothing; 1 % below it, it does."""
+    grid.  At the capacitance named chopper-free each plan burns nothing; 1 % below it, it does.
+    On the gantry's 540 V bus, and on 450 V, where the chopper's 673 V squared is more than twice
+    the supply's (``V_on^2 - V_s^2`` then differs from ``V_on^2 mod V_s^2``)."""
+    cycle = on_bus(result.cycle, supply_voltage=supply_voltage)
+    plans = {name: plan_of(cycle, getattr(result, name).schedule) for name in PLANS}
+    result = replace(result, cycle=cycle, **plans)  # type: ignore[arg-type]
     sweep = capacitance_sweep(result, [3e-4, 1e-3, 5e-3])
     *rows, needed = sweep
     assert [row["capacitance_F"] for row in rows] == [3e-4, 1e-3, 5e-3]
@@ -195,12 +202,12 @@ def test_a_capacitance_sweep_holds_each_plan_on_each_bus_and_the_chopper_free_ca
         assert choppers[0] > 0.0 and choppers[-1] == 0.0
         schedule = getattr(result, name).schedule
         for row in rows:
-            found = bus_cycle(on_capacitance(result.cycle, row["capacitance_F"]), schedule)
+            found = bus_cycle(on_bus(cycle, capacitance=row["capacitance_F"]), schedule)
             assert (row[f"{name}_grid_J"], row[f"{name}_chopper_J"]) == (found.grid, found.chopper)
         free = needed[f"{name}_chopper_free_F"]
         assert rows[0]["capacitance_F"] < free < rows[-1]["capacitance_F"]
-        at = bus_cycle(on_capacitance(result.cycle, free * (1 + 1e-9)), schedule)
-        below = bus_cycle(on_capacitance(result.cycle, free * 0.99), schedule)
+        at = bus_cycle(on_bus(cycle, capacitance=free * (1 + 1e-9)), schedule)
+        below = bus_cycle(on_bus(cycle, capacitance=free * 0.99), schedule)
         assert at.chopper <= 1e-9 * at.grid < below.chopper
     assert set(needed) == {f"{name}_chopper_free_F" for name in PLANS}
     assert capacitance_sweep(result, []) == [needed]
