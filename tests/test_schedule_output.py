@@ -30,7 +30,7 @@ from servo_energy.schedule_output import (
 
 GANTRY = ROOT / "scenarios" / "gantry_pick_place.toml"
 #: the screen's time, s: the rate screened / SCREEN_SECONDS is no whole number (so / is not //)
-SCREEN_SECONDS = 0.3
+SCREEN_SECONDS = 0.7
 
 
 def plan_of(cycle: MachineCycle, schedule: Schedule) -> Plan:
@@ -166,7 +166,7 @@ def test_the_schedule_table_shows_the_record(
         assert [float(t) for t in times] == pytest.approx(expected, rel=0, abs=5e-4)
     screened, *sweep = rest[6 + len(moves) :]
     assert screened == (
-        f"screened {result.screened} schedules in 0.30 s, refined by 7 exact closed forms in 1.50 s"
+        f"screened {result.screened} schedules in 0.70 s, refined by 7 exact closed forms in 1.50 s"
     )
     assert len(sweep) == len(record["capacitance_sweep"]) == 3
     for line, row in zip(sweep, record["capacitance_sweep"], strict=True):
