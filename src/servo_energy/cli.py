@@ -499,17 +499,18 @@ def _run_machine(args: argparse.Namespace) -> dict[str, Any]:
         args.out.mkdir(parents=True, exist_ok=True)
         write_atomically(args.out / "result.json", lambda scratch: scratch.write_text(text))
     if recording is not None:
-        from .rerun_log import serve_until_stopped
+        from .rerun_log import finish, serve_until_stopped
 
-        recording[0].flush()
+        finish(recording[0], recording[2])
         server = recording[1]
         if server is not None:
             args.then = lambda: serve_until_stopped(server)
     return record
 
 
-def _machine_recording(args: argparse.Namespace, cycle: MachineCycle) -> tuple[Any, Any] | None:
-    """The Rerun recording (and served viewer) of ``--rerun`` for a machine cycle, or None."""
+def _machine_recording(args: argparse.Namespace, cycle: MachineCycle) -> tuple[Any, Any, str] | None:
+    """The Rerun recording of ``--rerun`` for a machine cycle, its served viewer (or None) and its
+    mode; None without ``--rerun``."""
     if args.rerun is None:
         return None
     from .machine_rerun import machine_blueprint
@@ -520,7 +521,7 @@ def _machine_recording(args: argparse.Namespace, cycle: MachineCycle) -> tuple[A
     blueprint = machine_blueprint(args.viz, plans[args.schedule], [a.name for a in cycle.machine.axes])
     recording, server = open_recording(mode, path, web_port=port, host=args.host)
     recording.send_blueprint(blueprint)
-    return recording, server
+    return recording, server, mode
 
 
 def _viewer(args: argparse.Namespace, scenario: Scenario) -> RerunStream | None:

@@ -36,6 +36,7 @@ from .sweep import PointResult
 __all__ = [
     "SIGNALS",
     "entity",
+    "finish",
     "load_blueprint",
     "log_point",
     "log_summary",
@@ -175,6 +176,13 @@ def open_recording(
     return recording, server
 
 
+def finish(recording: rr.RecordingStream, mode: str) -> None:
+    """Flush ``recording``; a saved one is closed too, its file complete (footer written)."""
+    recording.flush()
+    if mode == "save":
+        recording.disconnect()
+
+
 def log_point(recording: rr.RecordingStream, scenario: Scenario, result: PointResult) -> None:
     """One sweep point: its static facts and styles once, then every signal in bulk."""
     root = f"/{entity(result.point)}"
@@ -277,9 +285,10 @@ class RerunStream:
         log_point(self.recording, self.scenario, result)
 
     def close(self, result: Any) -> None:
-        """Log the energy curve and flush (a served stream goes on serving: :meth:`serve`)."""
+        """Log the energy curve and flush; a saved file is then complete, its footer written (a
+        served stream goes on serving: :meth:`serve`)."""
         log_summary(self.recording, self.scenario, result.points)
-        self.recording.flush()
+        finish(self.recording, self.mode)
         if self.server is not None and self.announce:
             print(
                 "servo-energy: sweep done; still serving the Rerun web viewer, Ctrl-C to stop",

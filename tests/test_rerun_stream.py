@@ -1,0 +1,200 @@
+"""The Rerun stream in process: a sweep's points saved to .rrd and read back, each series on its
+entity with its name, colour and time axis; the facts, the plant record and the energy curve; the
+viewer's addresses and the stream's refusals.
+
+The points are made up (each signal its own ramp, each energy its own number) so that a series on
+the wrong entity or a value from the wrong field cannot pass; ``tests/test_rerun.py`` records a
+real co-simulated sweep through the CLI.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from conftest import ROOT
+from servo_energy.cosim import Trace
+from servo_energy.errors import InputError
+from servo_energy.rerun_log import SIGNALS, RerunStream, entity, load_blueprint, open_recording, viewer_url
+from servo_energy.scenario import Scenario, load_scenario
+from servo_energy.sweep import PointResult, SweepResult
+
+#: a recorded time, s, is a whole number of ns
+NANOSECOND = 1e-9
+
+
+def packed(colour: tuple[int, int, int]) -> int:
+    """An opaque RGB colour as Rerun stores it: 0xRRGGBBAA."""
+    red, green, blue = colour
+    return (red << 24) | (green << 16) | (blue << 8) | 0xFF
+
+
+def recorded(
+    path: Path,
+) -> tuple[dict[str, tuple[np.ndarray, dict[str, np.ndarray]]], dict[str, dict[str, Any]]]:
+    """A recording's series (entity -> values and each timeline's times, s) and its static
+    components (entity -> component -> value)."""
+    series: dict[str, tuple[np.ndarray, dict[str, np.ndarray]]] = {}
+    static: dict[str, dict[str, Any]] = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a file without its footer (not closed) is an error here
+        chunks = list(RrdReader(path).stream())
+    for chunk in chunks:
+        batch = chunk.to_record_batch()
+        columns = [name for name in batch.schema.names if name != "rerun.controls.RowId"]
+        if chunk.is_static:
+            for name in columns:
+                static.setdefault(chunk.entity_path, {})[name] = batch.column(name).to_pylist()[0]
+            continue
+        values = np.concatenate(batch.column("Scalars:scalars").to_numpy(zero_copy_only=False))
+        times = {
+            name: batch.column(name).to_numpy().astype("timedelta64[ns]").astype(np.int64) * NANOSECOND
+            for name in columns
+            if name != "Scalars:scalars"
+        }
+        assert chunk.entity_path not in series, chunk.entity_path  # one chunk per series here
+        series[chunk.entity_path] = (values, times)
+    return series, static
+
+
+def made_up(scenario: Scenario) -> list[PointResult]:
+    """Each point of ``scenario`` with its own ramps and energies."""
+    results = []
+    for point in scenario.points():
+        k = point.index
+        time = np.arange(50) * 1e-3
+        signals = {signal: (j + 1) * time + 10.0 * k for j, (_, _, signal, _) in enumerate(SIGNALS)}
+        results.append(
+            PointResult(
+                point=point,
+                energy_cosim=140.0 + k + 0.25,
+                energy_consumed=150.0 + k + 0.5,
+                energy_regenerated=10.0,
+                energy_grid=160.0,
+                energy_brake_generated=0.0,
+                energy_chopper=0.0,
+                energy_closed_form=139.0 + 2 * k + 0.125,
+                closed_consumed=151.0,
+                closed_bus_grid=161.0,
+                closed_bus_chopper=0.0,
+                balance_residual=1e-12,
+                trace=Trace(time, signals),
+            )
+        )
+    return results
+
+
+@pytest.mark.parametrize("name", ["cartesian_trapezoidal_test_T", "bench_planetary_test_t1"])
+def test_a_saved_stream_holds_every_series_facts_and_the_energy_curve(name: str, tmp_path: Path) -> None:
+    scenario = load_scenario(ROOT / "scenarios" / f"{name}.toml")
+    results = made_up(scenario)
+    path = tmp_path / "sweep.rrd"
+    stream = RerunStream(scenario, "save", path, None, announce=False)
+    for result in results:
+        stream.point(result)
+    stream.close(SweepResult(scenario, results))
+    series, static = recorded(path)
+
+    assert static["/plant"]["TextDocument:text"] == [f"```toml\n{scenario.plant_path.read_text()}\n```"]
+    for result in results:
+        root = f"/{entity(result.point)}"
+        p = result.point
+        (facts,) = static[f"{root}/info"]["TextDocument:text"]
+        assert static[f"{root}/info"]["TextDocument:media_type"] == ["text/markdown"]
+        assert facts == (
+            f"plant: {scenario.plant.name}\n\nprofile: {scenario.profile}, L = {scenario.distance:g}\n\n"
+            f"T = {p.duration:g} s, t1 = {p.t1 or 0:g} s, t3 = {p.t3 or 0:g} s, "
+            f"{scenario.round_trips} round trips\n\n"
+            f"closed form: {result.energy_closed_form:.3f} J per round trip; co-simulated: "
+            f"{result.energy_cosim:.3f} J ({result.deviation_percent:+.3f} %)"
+        )
+        for group, label, signal, colour in SIGNALS:
+            path_of = f"{root}/{group}/{label}"
+            assert static[path_of] == {"SeriesLines:colors": [packed(colour)], "SeriesLines:names": [label]}
+            values, times = series[path_of]
+            np.testing.assert_array_equal(values, result.trace[signal])
+            assert list(times) == ["sim_time"]
+            np.testing.assert_allclose(times["sim_time"], result.trace.time, rtol=0, atol=NANOSECOND)
+    varied = [r.point.duration if scenario.vary == "T" else r.point.t1 for r in results]
+    curves = {
+        "closed_form": [r.energy_closed_form for r in results],
+        "cosim": [r.energy_cosim for r in results],
+        "consumed": [r.energy_consumed for r in results],
+    }
+    for curve, energies in curves.items():
+        values, times = series[f"/sweep/energy/{curve}"]
+        np.testing.assert_array_equal(values, energies)
+        assert sorted(times) == sorted({scenario.vary, "sim_time"})
+        for timeline in times.values():
+            np.testing.assert_allclose(timeline, varied, rtol=0, atol=NANOSECOND)
+        assert static[f"/sweep/energy/{curve}"]["SeriesLines:names"] == [curve]
+    expected = {f"/{entity(r.point)}/{group}/{label}" for r in results for group, label, *_ in SIGNALS}
+    assert set(series) == expected | {f"/sweep/energy/{curve}" for curve in curves}
+
+
+def test_an_entity_names_the_swept_value(tmp_path: Path) -> None:
+    by_duration = load_scenario(ROOT / "scenarios" / "cartesian_trapezoidal_test_T.toml").points()
+    by_ramp = load_scenario(ROOT / "scenarios" / "bench_planetary_test_t1.toml").points()
+    assert [entity(p) for p in by_duration[:3]] == ["T_0.7s", "T_0.8s", "T_0.9s"]
+    assert entity(by_ramp[0]) == f"t1_{by_ramp[0].t1:.6g}s" and by_ramp[0].t1 != by_ramp[0].duration
+
+
+@pytest.mark.parametrize(
+    ("host", "address"),
+    [("127.0.0.1", "127.0.0.1"), ("0.0.0.0", "127.0.0.1"), ("::", "127.0.0.1"), ("10.1.2.3", "10.1.2.3")],
+)
+def test_the_viewer_url_names_its_web_port_and_the_proxy_on_the_next(host: str, address: str) -> None:
+    """A wildcard bind is reached on loopback; a named interface by its address."""
+    assert viewer_url(9200, host) == f"http://{address}:9200/?url=rerun+http://{address}:9201/proxy"
+    assert viewer_url(9090) == "http://127.0.0.1:9090/?url=rerun+http://127.0.0.1:9091/proxy"
+
+
+def test_the_stream_refuses_what_it_cannot_do(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Each refusal names the argument and the value."""
+    for variable in ("DISPLAY", "WAYLAND_DISPLAY"):
+        monkeypatch.delenv(variable, raising=False)
+    cases = [
+        (("spawn", None), "--rerun spawn", "no display here"),
+        (("save", tmp_path / "sweep.txt"), "--rerun save", "ending in .rrd"),
+        (("save", None), "--rerun save", "ending in .rrd"),
+        (("stream", None), "--rerun", "must be spawn, save PATH.rrd or serve"),
+    ]
+    for (mode, path), field, reason in cases:
+        with pytest.raises(InputError) as refused:
+            open_recording(mode, path)
+        assert refused.value.field == field and reason in refused.value.reason, (mode, path)
+    assert not (tmp_path / "sweep.txt").exists()
+    saved, server = open_recording("save", tmp_path / "deep" / "sweep.rrd")
+    assert server is None and (tmp_path / "deep").is_dir()  # the folder is made for the file
+    saved.flush()
+    assert os.path.getsize(tmp_path / "deep" / "sweep.rrd") > 0
+
+
+def test_a_blueprint_file_must_define_the_function(tmp_path: Path) -> None:
+    shipped = load_blueprint()
+    assert callable(shipped) and shipped.__name__ == "blueprint"
+    assert (
+        load_blueprint(function="machine_blueprint", arguments="plans, axes").__name__ == "machine_blueprint"
+    )
+    other = tmp_path / "mine.py"
+    other.write_text("def blueprint(points, varied):\n    return (points, varied)\n")
+    assert load_blueprint(other)(["a"], "T") == (["a"], "T")
+    empty = tmp_path / "empty.py"
+    empty.write_text("blueprint = 3\n")
+    for path, reason in (
+        (empty, "defines no blueprint(points, varied) function"),
+        (tmp_path / "no.py", "is not a blueprint file"),
+    ):
+        with pytest.raises(InputError) as refused:
+            load_blueprint(path)
+        assert (refused.value.field, refused.value.value, refused.value.reason) == (
+            "--viz",
+            str(path),
+            reason,
+        )
