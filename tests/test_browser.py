@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import socket
 import subprocess
 import time
 from pathlib import Path
@@ -14,6 +13,7 @@ import pytest
 from matplotlib import image
 
 from conftest import run_command, scenario_copy
+from ports import free_port_pair, listening_addresses
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 SCREENSHOT = os.environ.get("SERVO_ENERGY_SCREENSHOT")  # set to write docs/rerun_viewer.png
@@ -27,33 +27,6 @@ pytestmark = pytest.mark.skipif(
     not Path(CHROMIUM).exists() and not os.environ.get("CI"),
     reason="Debian's chromium is not installed here (.ci/run installs it; CI never skips)",
 )
-
-
-def free_port_pair() -> int:
-    """A port p with p and p + 1 free on loopback."""
-    for _ in range(50):
-        with socket.socket() as probe:
-            probe.bind(("127.0.0.1", 0))
-            port = probe.getsockname()[1]
-        if port < 65000:
-            with socket.socket() as second:
-                try:
-                    second.bind(("127.0.0.1", port + 1))
-                except OSError:
-                    continue
-            return int(port)
-    raise RuntimeError("no free pair of ports")
-
-
-def listening_addresses(port: int) -> set[str]:
-    """The IPv4 addresses on which a TCP socket listens on ``port`` (from /proc/net/tcp)."""
-    found = set()
-    for line in Path("/proc/net/tcp").read_text().splitlines()[1:]:
-        local, state = line.split()[1], line.split()[3]
-        address, hex_port = local.split(":")
-        if state == "0A" and int(hex_port, 16) == port:  # 0A: LISTEN
-            found.add(".".join(str(int(address[k : k + 2], 16)) for k in (6, 4, 2, 0)))
-    return found
 
 
 def test_served_sweep_is_drawn_in_headless_chromium(fmus: Path, tmp_path: Path) -> None:

@@ -10,18 +10,35 @@ real co-simulated sweep through the CLI.
 from __future__ import annotations
 
 import os
+import signal
+import socket
+import threading
 import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+import rerun as rr
 from rerun.chunk import RrdReader
 
 from conftest import ROOT
+from ports import free_port_pair, listening_addresses
+from servo_energy.cli import _rerun_target
 from servo_energy.cosim import Trace
 from servo_energy.errors import InputError
-from servo_energy.rerun_log import SIGNALS, RerunStream, entity, load_blueprint, open_recording, viewer_url
+from servo_energy.rerun_log import (
+    LOOPBACK,
+    SIGNALS,
+    RerunStream,
+    entity,
+    load_blueprint,
+    open_recording,
+    serve_until_stopped,
+    serve_viewer,
+    stop_server,
+    viewer_url,
+)
 from servo_energy.scenario import Scenario, load_scenario
 from servo_energy.sweep import PointResult, SweepResult
 
@@ -114,11 +131,11 @@ def test_a_saved_stream_holds_every_series_facts_and_the_energy_curve(name: str,
             f"closed form: {result.energy_closed_form:.3f} J per round trip; co-simulated: "
             f"{result.energy_cosim:.3f} J ({result.deviation_percent:+.3f} %)"
         )
-        for group, label, signal, colour in SIGNALS:
+        for group, label, traced, colour in SIGNALS:
             path_of = f"{root}/{group}/{label}"
             assert static[path_of] == {"SeriesLines:colors": [packed(colour)], "SeriesLines:names": [label]}
             values, times = series[path_of]
-            np.testing.assert_array_equal(values, result.trace[signal])
+            np.testing.assert_array_equal(values, result.trace[traced])
             assert list(times) == ["sim_time"]
             np.testing.assert_allclose(times["sim_time"], result.trace.time, rtol=0, atol=NANOSECOND)
     varied = [r.point.duration if scenario.vary == "T" else r.point.t1 for r in results]
@@ -134,6 +151,15 @@ def test_a_saved_stream_holds_every_series_facts_and_the_energy_curve(name: str,
         for timeline in times.values():
             np.testing.assert_allclose(timeline, varied, rtol=0, atol=NANOSECOND)
         assert static[f"/sweep/energy/{curve}"]["SeriesLines:names"] == [curve]
+    # each curve in the colour of the series it sums up: the closed form as the references, the
+    # co-simulation as the actual signals, the consumed energy as its trace
+    colour = {(group, label): packed(c) for group, label, _, c in SIGNALS}
+    for curve, series_of in (
+        ("closed_form", ("position", "reference")),
+        ("cosim", ("position", "actual")),
+        ("consumed", ("energy", "consumed")),
+    ):
+        assert static[f"/sweep/energy/{curve}"]["SeriesLines:colors"] == [colour[series_of]], curve
     expected = {f"/{entity(r.point)}/{group}/{label}" for r in results for group, label, *_ in SIGNALS}
     assert set(series) == expected | {f"/sweep/energy/{curve}" for curve in curves}
 
@@ -150,9 +176,51 @@ def test_an_entity_names_the_swept_value(tmp_path: Path) -> None:
     [("127.0.0.1", "127.0.0.1"), ("0.0.0.0", "127.0.0.1"), ("::", "127.0.0.1"), ("10.1.2.3", "10.1.2.3")],
 )
 def test_the_viewer_url_names_its_web_port_and_the_proxy_on_the_next(host: str, address: str) -> None:
-    """A wildcard bind is reached on loopback; a named interface by its address."""
-    assert viewer_url(9200, host) == f"http://{address}:9200/?url=rerun+http://{address}:9201/proxy"
+    """A wildcard bind is reached on loopback; a named interface by its address.  An odd port too
+    (``9201 + 1`` is not ``9201 | 1``); the default is README's."""
+    assert viewer_url(9201, host) == f"http://{address}:9201/?url=rerun+http://{address}:9202/proxy"
     assert viewer_url(9090) == "http://127.0.0.1:9090/?url=rerun+http://127.0.0.1:9091/proxy"
+    assert _rerun_target(["serve"]) == ("serve", None, 9090)
+    assert _rerun_target(["save", "a.rrd"]) == ("save", Path("a.rrd"), 9090)
+
+
+def test_a_served_viewer_listens_on_loopback_until_stopped() -> None:
+    """Both servers (web viewer on the port, data proxy on the next) on 127.0.0.1 only; stopped,
+    neither listens; a stopped server stops again quietly."""
+    port = free_port_pair()
+    recording, server = open_recording("serve", None, web_port=port)
+    assert server is not None and server.poll() is None
+    try:
+        assert listening_addresses(port) == {"127.0.0.1"} == listening_addresses(port + 1)
+        recording.log("/probe", rr.TextDocument("served"))
+        recording.flush()
+    finally:
+        stop_server(server)
+    assert server.poll() is not None
+    assert listening_addresses(port) == set() == listening_addresses(port + 1)
+    stop_server(server)
+
+
+def test_serving_until_stopped_returns_when_the_server_ends() -> None:
+    port = free_port_pair()
+    server = serve_viewer(LOOPBACK, port)
+    threading.Timer(1.0, os.killpg, (server.pid, signal.SIGTERM)).start()
+    serve_until_stopped(server)
+    assert server.poll() is not None
+
+
+@pytest.mark.parametrize("taken", [0, 1])
+def test_a_port_another_program_holds_is_refused_before_a_viewer_starts(taken: int) -> None:
+    """Held: the web port, or the proxy's; the refusal names it, and nothing is left running."""
+    port = free_port_pair()
+    with socket.socket() as holder:
+        holder.bind((LOOPBACK, port + taken))
+        holder.listen()
+        with pytest.raises(InputError) as refused:
+            serve_viewer(LOOPBACK, port)
+    assert refused.value.field == "--rerun serve" and refused.value.value == port
+    assert refused.value.reason == f"port {port + taken} on {LOOPBACK} is in use: choose another WEB_PORT"
+    assert listening_addresses(port) == set() == listening_addresses(port + 1)
 
 
 def test_the_stream_refuses_what_it_cannot_do(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -536,12 +536,14 @@ def _viewer(args: argparse.Namespace, scenario: Scenario) -> RerunStream | None:
 
 def _rerun_target(words: list[str]) -> tuple[str, Path | None, int]:
     """``--rerun spawn | save PATH.rrd | serve [WEB_PORT]`` as ``(mode, path, web port)``."""
+    from .rerun_log import WEB_PORT
+
     mode, *rest = words
     if len(rest) > (0 if mode == "spawn" else 1):
         raise InputError("--rerun", " ".join(words), "takes spawn, save PATH.rrd or serve [WEB_PORT]")
     if mode != "serve":
-        return mode, Path(rest[0]) if rest else None, 9090
-    port = rest[0] if rest else "9090"
+        return mode, Path(rest[0]) if rest else None, WEB_PORT
+    port = rest[0] if rest else str(WEB_PORT)
     if not port.isdigit() or not 1024 <= int(port) < 65535:
         raise InputError("--rerun serve", port, "the web port must be an integer in 1024..65534")
     return mode, None, int(port)

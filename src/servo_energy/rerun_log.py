@@ -95,8 +95,16 @@ def serve_viewer(host: str, web_port: int, timeout: float = 30.0) -> subprocess.
     """Rerun's web viewer on ``web_port`` and its gRPC proxy on ``web_port + 1``, bound to ``host``.
 
     Run by rerun's own CLI (``--serve-web --bind``): the SDK's ``serve_grpc`` binds every
-    interface and takes no address.  Returns once the proxy accepts connections.
+    interface and takes no address.  Returns once the proxy accepts connections; refuses ports
+    another program holds first (its socket would answer in the viewer's place).
     """
+    busy = [port for port in (web_port, web_port + 1) if _in_use(host, port)]
+    if busy:
+        raise InputError(
+            "--rerun serve",
+            web_port,
+            f"port {' and '.join(map(str, busy))} on {host} is in use: choose another WEB_PORT",
+        )
     process = subprocess.Popen(
         [
             sys.executable,
@@ -129,6 +137,17 @@ def serve_viewer(host: str, web_port: int, timeout: float = 30.0) -> subprocess.
         web_port,
         f"the viewer did not start on {host}: ports {web_port}, {web_port + 1} in use?",
     )
+
+
+def _in_use(host: str, port: int) -> bool:
+    """Whether a socket cannot bind ``port`` on ``host``: another program listens there."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as probe:
+        try:
+            probe.bind((host, port))
+        except OSError:
+            return True
+    return False
 
 
 def stop_server(process: subprocess.Popen[bytes]) -> None:
