@@ -9,11 +9,15 @@ real co-simulated sweep through the CLI.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import socket
+import subprocess
 import threading
+import time
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -184,12 +188,25 @@ def test_the_viewer_url_names_its_web_port_and_the_proxy_on_the_next(host: str, 
     assert _rerun_target(["save", "a.rrd"]) == ("save", Path("a.rrd"), 9090)
 
 
-def test_a_served_viewer_listens_on_loopback_until_stopped() -> None:
+@pytest.fixture
+def servers() -> Iterator[list[subprocess.Popen[bytes]]]:
+    """The viewers a test starts, killed at its end whatever the code under test did."""
+    started: list[subprocess.Popen[bytes]] = []
+    yield started
+    for server in started:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(server.pid, signal.SIGKILL)
+        server.wait()
+
+
+def test_a_served_viewer_listens_on_loopback_until_stopped(servers: list[subprocess.Popen[bytes]]) -> None:
     """Both servers (web viewer on the port, data proxy on the next) on 127.0.0.1 only; stopped,
     neither listens; a stopped server stops again quietly."""
     port = free_port_pair()
     recording, server = open_recording("serve", None, web_port=port)
-    assert server is not None and server.poll() is None
+    assert server is not None
+    servers.append(server)
+    assert server.poll() is None
     try:
         assert listening_addresses(port) == {"127.0.0.1"} == listening_addresses(port + 1)
         recording.log("/probe", rr.TextDocument("served"))
@@ -201,9 +218,10 @@ def test_a_served_viewer_listens_on_loopback_until_stopped() -> None:
     stop_server(server)
 
 
-def test_serving_until_stopped_returns_when_the_server_ends() -> None:
+def test_serving_until_stopped_returns_when_the_server_ends(servers: list[subprocess.Popen[bytes]]) -> None:
     port = free_port_pair()
     server = serve_viewer(LOOPBACK, port)
+    servers.append(server)
     threading.Timer(1.0, os.killpg, (server.pid, signal.SIGTERM)).start()
     serve_until_stopped(server)
     assert server.poll() is not None
@@ -266,3 +284,18 @@ def test_a_blueprint_file_must_define_the_function(tmp_path: Path) -> None:
             str(path),
             reason,
         )
+
+
+def test_a_viewer_that_cannot_listen_on_its_host_is_reported_by_name() -> None:
+    """An address of no interface here (TEST-NET-1): the viewer exits at once, and the refusal
+    names the host and both ports, with nothing left running."""
+    port = free_port_pair()
+    started = time.monotonic()
+    with pytest.raises(InputError) as refused:
+        serve_viewer("192.0.2.1", port)
+    assert time.monotonic() - started < 20.0  # the viewer's exit is seen; the 30 s are not waited
+    assert (refused.value.field, refused.value.value) == ("--rerun serve", port)
+    assert refused.value.reason == (
+        f"the viewer did not start listening on 192.0.2.1 (ports {port}, {port + 1}): "
+        "is it an address of this machine?"
+    )

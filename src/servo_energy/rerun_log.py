@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import errno
 import importlib.util
 import os
 import signal
@@ -135,18 +136,20 @@ def serve_viewer(host: str, web_port: int, timeout: float = 30.0) -> subprocess.
     raise InputError(
         "--rerun serve",
         web_port,
-        f"the viewer did not start on {host}: ports {web_port}, {web_port + 1} in use?",
+        f"the viewer did not start listening on {host} (ports {web_port}, {web_port + 1}): "
+        "is it an address of this machine?",
     )
 
 
 def _in_use(host: str, port: int) -> bool:
-    """Whether a socket cannot bind ``port`` on ``host``: another program listens there."""
+    """Whether another program holds ``port`` on ``host`` (a bind there fails with EADDRINUSE; an
+    address not of this machine is left to the viewer, which then does not start)."""
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
     with socket.socket(family, socket.SOCK_STREAM) as probe:
         try:
             probe.bind((host, port))
-        except OSError:
-            return True
+        except OSError as error:
+            return error.errno == errno.EADDRINUSE
     return False
 
 
