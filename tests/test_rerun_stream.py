@@ -26,7 +26,7 @@ import pytest
 import rerun as rr
 from rerun.chunk import RrdReader
 
-from conftest import ROOT
+from conftest import ROOT, scenario_copy
 from ports import free_port_pair, listening_addresses
 from servo_energy.cli import _rerun_target
 from servo_energy.cosim import Trace
@@ -111,9 +111,23 @@ def made_up(scenario: Scenario) -> list[PointResult]:
     return results
 
 
-@pytest.mark.parametrize("name", ["cartesian_trapezoidal_test_T", "bench_planetary_test_t1"])
-def test_a_saved_stream_holds_every_series_facts_and_the_energy_curve(name: str, tmp_path: Path) -> None:
-    scenario = load_scenario(ROOT / "scenarios" / f"{name}.toml")
+NO_RAMPS = (('profile = "trapezoidal"', 'profile = "poly345"'), ("t1_ratio = 0.3333333333333333", ""))
+
+
+@pytest.mark.parametrize(
+    ("name", "replacements"),
+    [
+        ("cartesian_trapezoidal_test_T", ()),
+        ("bench_planetary_test_t1", ()),
+        ("cartesian_trapezoidal_test_T", NO_RAMPS),
+    ],
+    ids=["T", "t1", "no_ramps"],
+)
+def test_a_saved_stream_holds_every_series_facts_and_the_energy_curve(
+    name: str, replacements: tuple[tuple[str, str], ...], tmp_path: Path
+) -> None:
+    """A T sweep, a t1 sweep, and a law without ramp times (t1 and t3 shown as 0)."""
+    scenario = load_scenario(scenario_copy(tmp_path, name, *replacements))
     results = made_up(scenario)
     path = tmp_path / "sweep.rrd"
     stream = RerunStream(scenario, "save", path, None, announce=False)
@@ -211,6 +225,7 @@ def test_a_served_viewer_listens_on_loopback_until_stopped(servers: list[subproc
         assert listening_addresses(port) == {"127.0.0.1"} == listening_addresses(port + 1)
         recording.log("/probe", rr.TextDocument("served"))
         recording.flush()
+        recording.disconnect()  # before the server goes: no transport error from the SDK
     finally:
         stop_server(server)
     assert server.poll() is not None
@@ -222,9 +237,40 @@ def test_serving_until_stopped_returns_when_the_server_ends(servers: list[subpro
     port = free_port_pair()
     server = serve_viewer(LOOPBACK, port)
     servers.append(server)
-    threading.Timer(1.0, os.killpg, (server.pid, signal.SIGTERM)).start()
-    serve_until_stopped(server)
-    assert server.poll() is not None
+    serving = threading.Thread(target=serve_until_stopped, args=(server,))
+    serving.start()
+    serving.join(timeout=1.5)
+    assert serving.is_alive() and server.poll() is None  # it serves while the server runs
+    os.killpg(server.pid, signal.SIGTERM)
+    serving.join(timeout=10.0)
+    assert not serving.is_alive() and server.poll() is not None
+
+
+def test_a_served_stream_announces_its_address_and_serves_until_stopped(
+    servers: list[subprocess.Popen[bytes]], capfd: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """Served, the stream says where to look as it opens, and that it still serves when the sweep
+    is done; ``serve`` then blocks until the server ends.  Saved, it says nothing and does not
+    block."""
+    scenario = load_scenario(ROOT / "scenarios" / "cartesian_trapezoidal_test_T.toml")
+    results = made_up(scenario)[:2]
+    quiet = RerunStream(scenario, "save", tmp_path / "quiet.rrd", None, announce=True)
+    quiet.close(SweepResult(scenario, results))
+    quiet.serve()  # returns at once
+    assert capfd.readouterr().err == ""
+    port = free_port_pair()
+    stream = RerunStream(scenario, "serve", None, None, announce=True, web_port=port)
+    assert stream.server is not None
+    servers.append(stream.server)
+    listening = f"servo-energy: Rerun web viewer listening on 127.0.0.1 at {viewer_url(port)}\n"
+    assert capfd.readouterr().err == listening
+    stream.close(SweepResult(scenario, results))
+    done = "servo-energy: sweep done; still serving the Rerun web viewer, Ctrl-C to stop\n"
+    assert capfd.readouterr().err == done
+    stream.recording.disconnect()  # before the server goes: no transport error from the SDK
+    threading.Timer(1.0, os.killpg, (stream.server.pid, signal.SIGTERM)).start()
+    stream.serve()
+    assert stream.server.poll() is not None
 
 
 @pytest.mark.parametrize("taken", [0, 1])
@@ -248,18 +294,20 @@ def test_the_stream_refuses_what_it_cannot_do(tmp_path: Path, monkeypatch: pytes
     cases = [
         (("spawn", None), "--rerun spawn", "no display here"),
         (("save", tmp_path / "sweep.txt"), "--rerun save", "ending in .rrd"),
+        (("save", tmp_path / "sweep.csv"), "--rerun save", "ending in .rrd"),
         (("save", None), "--rerun save", "ending in .rrd"),
         (("stream", None), "--rerun", "must be spawn, save PATH.rrd or serve"),
+        (("record", None), "--rerun", "must be spawn, save PATH.rrd or serve"),
     ]
     for (mode, path), field, reason in cases:
         with pytest.raises(InputError) as refused:
             open_recording(mode, path)
         assert refused.value.field == field and reason in refused.value.reason, (mode, path)
     assert not (tmp_path / "sweep.txt").exists()
-    saved, server = open_recording("save", tmp_path / "deep" / "sweep.rrd")
-    assert server is None and (tmp_path / "deep").is_dir()  # the folder is made for the file
+    saved, server = open_recording("save", tmp_path / "deep" / "er" / "sweep.rrd")
+    assert server is None and (tmp_path / "deep" / "er").is_dir()  # the folders are made for the file
     saved.flush()
-    assert os.path.getsize(tmp_path / "deep" / "sweep.rrd") > 0
+    assert os.path.getsize(tmp_path / "deep" / "er" / "sweep.rrd") > 0
 
 
 def test_a_blueprint_file_must_define_the_function(tmp_path: Path) -> None:
@@ -273,9 +321,11 @@ def test_a_blueprint_file_must_define_the_function(tmp_path: Path) -> None:
     assert load_blueprint(other)(["a"], "T") == (["a"], "T")
     empty = tmp_path / "empty.py"
     empty.write_text("blueprint = 3\n")
+    (tmp_path / "blueprint.txt").write_text("def blueprint(points, varied): ...\n")
     for path, reason in (
         (empty, "defines no blueprint(points, varied) function"),
         (tmp_path / "no.py", "is not a blueprint file"),
+        (tmp_path / "blueprint.txt", "is not a blueprint file"),  # no Python suffix: no module spec
     ):
         with pytest.raises(InputError) as refused:
             load_blueprint(path)

@@ -153,15 +153,28 @@ def _in_use(host: str, port: int) -> bool:
     return False
 
 
-def stop_server(process: subprocess.Popen[bytes]) -> None:
-    """Stop a :func:`serve_viewer` server and the viewer process it launched."""
-    if process.poll() is None:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(process.pid, signal.SIGTERM)
-        try:
-            process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            os.killpg(process.pid, signal.SIGKILL)
+def stop_server(process: subprocess.Popen[bytes], grace: float = 10.0) -> None:
+    """Stop a :func:`serve_viewer` server and the viewer process it launched: SIGTERM to its
+    process group, SIGKILL to what is left after ``grace`` s; returns once the whole group is
+    gone, so that its ports are free."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(process.pid, signal.SIGTERM)
+    deadline = time.monotonic() + grace
+    while _group_alive(process) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+
+
+def _group_alive(process: subprocess.Popen[bytes]) -> bool:
+    """Whether any process of ``process``'s group (its own session) is still running."""
+    process.poll()  # reap the leader once it has ended
+    try:
+        os.killpg(process.pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
 
 
 def open_recording(
