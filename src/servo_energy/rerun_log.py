@@ -156,7 +156,10 @@ def _in_use(host: str, port: int) -> bool:
 def stop_server(process: subprocess.Popen[bytes], grace: float = 10.0) -> None:
     """Stop a :func:`serve_viewer` server and the viewer process it launched: SIGTERM to its
     process group, SIGKILL to what is left after ``grace`` s; returns once the whole group is
-    gone, so that its ports are free."""
+    gone, so that its ports are free.  A server already reaped is left alone: its group id may
+    since belong to another program."""
+    if process.returncode is not None:
+        return
     with contextlib.suppress(ProcessLookupError):
         os.killpg(process.pid, signal.SIGTERM)
     deadline = time.monotonic() + grace
