@@ -41,7 +41,7 @@ def log_machine_run(recording: rr.RecordingStream, plan: str, run: MachineRun) -
     record = run.record()
     facts = (
         f"{run.cycle.name} on {run.cycle.machine.name}, {plan}, {run.cycle.cycles} cycles of "
-        f"{run.cycle.period:g} s\\n\\ngrid {record['cosim_grid_J']:.2f} J per cycle co-simulated, "
+        f"{run.cycle.period:g} s\n\ngrid {record['cosim_grid_J']:.2f} J per cycle co-simulated, "
         f"{record['closed_form_grid_J']:.2f} J closed form ({record['grid_deviation_percent']:+.3f} %); "
         f"chopper {record['cosim_chopper_J']:.2f} J ({record['chopper_deviation_percent']:+.3f} %)"
     )
