@@ -446,10 +446,7 @@ def test_chopper_free_capacitance() -> None:
     capacity = chopper_free_capacity(cycle, schedule)
     span = cycle.machine.bus.bus.chopper_on**2 - cycle.machine.bus.bus.supply_voltage**2
     for factor, burns in ((1.0 + 1e-6, False), (1.0 - 1e-3, True)):
-        bus = replace(
-            cycle.machine.bus, bus=replace(cycle.machine.bus.bus, capacitance=2 * capacity * factor / span)
-        )
-        found = bus_cycle(cycle.with_machine(replace(cycle.machine, bus=bus)), schedule)
+        found = bus_cycle(cycle.with_bus(capacitance=2 * capacity * factor / span), schedule)
         assert (found.chopper > 1e-9) == burns
 
 
@@ -497,8 +494,7 @@ def test_a_saving_against_nothing_is_zero_percent(tmp_path: Path) -> None:
     """The chopper energy minimised on a 50 mF bus, which burns nothing whatever the schedule:
     0 J saved, 0 % (not a division by zero, nor any other number)."""
     cycle = small_cycle(tmp_path, "chopper")
-    bus = replace(cycle.machine.bus, bus=replace(cycle.machine.bus.bus, capacitance=0.05))
-    result = optimise_schedule(cycle.with_machine(replace(cycle.machine, bus=bus)), 256)
+    result = optimise_schedule(cycle.with_bus(capacitance=0.05), 256)
     saving = result.saving(result.programmed)
     assert result.programmed.bus.chopper == 0.0 and saving["per_cycle"] == 0.0
     assert saving["percent"] == 0.0 and saving["kWh_per_year"] == 0.0

@@ -8,13 +8,12 @@ import re
 import tomllib
 from typing import Any
 
-import numpy as np
 import pytest
 
 from conftest import PLANTS, ROOT
+from made_up import made_up_points
 from servo_energy.cli import main
 from servo_energy.coefficients import round_trip
-from servo_energy.cosim import Trace
 from servo_energy.drive.parameters import record_values
 from servo_energy.energy import report
 from servo_energy.laws import get_law
@@ -24,7 +23,7 @@ from servo_energy.plant_record import load_plant
 from servo_energy.regeneration import BusModel, Policy
 from servo_energy.reproduction import reproduce
 from servo_energy.scenario import load_scenario
-from servo_energy.sweep import PointResult, SweepResult
+from servo_energy.sweep import SweepResult
 
 CARTESIAN = str(PLANTS / "cartesian_axis.toml")
 BALLSCREW = str(PLANTS / "ballscrew_z.toml")
@@ -298,33 +297,6 @@ def test_reproduction_entries_set_paper_beside_ours(capsys: pytest.CaptureFixtur
         assert note == (f"{entry['note']})" if entry["note"] else "")
 
 
-def sweep_result(name: str, round_trips: int, cheapest_closed: int, cheapest_cosim: int) -> SweepResult:
-    """A shipped scenario's sweep points with made-up energies, each field its own number, the
-    closed form's and the co-simulation's minima at the points given."""
-    scenario = load_scenario(ROOT / "scenarios" / name).with_round_trips(round_trips)
-    results = []
-    for point in scenario.points():
-        k = point.index
-        results.append(
-            PointResult(
-                point=point,
-                energy_cosim=100.0 + abs(k - cheapest_cosim) + 0.011,
-                energy_consumed=110.0 + k + 0.022,
-                energy_regenerated=3.0 + k + 0.033,
-                energy_grid=120.0 + k + 0.044,
-                energy_brake_generated=0.0,
-                energy_chopper=0.5 + k,
-                energy_closed_form=100.0 + abs(k - cheapest_closed) + 0.066,
-                closed_consumed=110.0 + k + 0.077,
-                closed_bus_grid=120.0 + k + 0.088,
-                closed_bus_chopper=0.5 + k,
-                balance_residual=1e-9,
-                trace=Trace(np.zeros(0), {}),
-            )
-        )
-    return SweepResult(scenario, results)
-
-
 COLUMNS = (
     ("T", "T/s"),
     ("t1", "t1/s"),
@@ -349,7 +321,9 @@ def test_sweep_table_shows_each_point_under_its_column(
     """The sweep table: one row per point, each column the field its header names (T and t1 to 4
     significant digits, energies and deviations to 1 mJ and 0.001 %), then the best grid point by
     the closed form and by co-simulation."""
-    result = sweep_result(name, round_trips, cheapest_closed, cheapest_cosim)
+    scenario = load_scenario(ROOT / "scenarios" / name).with_round_trips(round_trips)
+    points = made_up_points(scenario, cheapest_closed=cheapest_closed, cheapest_cosim=cheapest_cosim)
+    result = SweepResult(scenario, points)
     record = result.record()
     print_records(record)
     title, legend, header, *rows, best = capsys.readouterr().out.splitlines()

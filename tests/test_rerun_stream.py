@@ -24,10 +24,10 @@ import pytest
 import rerun as rr
 
 from conftest import ROOT, scenario_copy
+from made_up import made_up_points
 from ports import free_port_pair, listening_addresses
 from recordings import NANOSECOND, packed, recorded
 from servo_energy.cli import _rerun_target
-from servo_energy.cosim import Trace
 from servo_energy.errors import InputError
 from servo_energy.rerun_log import (
     LOOPBACK,
@@ -41,37 +41,10 @@ from servo_energy.rerun_log import (
     stop_server,
     viewer_url,
 )
-from servo_energy.scenario import Scenario, load_scenario
-from servo_energy.sweep import PointResult, SweepResult
+from servo_energy.scenario import load_scenario
+from servo_energy.sweep import SweepResult
 
-
-def made_up(scenario: Scenario) -> list[PointResult]:
-    """Each point of ``scenario`` with its own ramps and energies."""
-    results = []
-    for point in scenario.points():
-        k = point.index
-        time = np.arange(50) * 1e-3
-        signals = {signal: (j + 1) * time + 10.0 * k for j, (_, _, signal, _) in enumerate(SIGNALS)}
-        results.append(
-            PointResult(
-                point=point,
-                energy_cosim=140.0 + k + 0.25,
-                energy_consumed=150.0 + k + 0.5,
-                energy_regenerated=10.0,
-                energy_grid=160.0,
-                energy_brake_generated=0.0,
-                energy_chopper=0.0,
-                energy_closed_form=139.0 + 2 * k + 0.125,
-                closed_consumed=151.0,
-                closed_bus_grid=161.0,
-                closed_bus_chopper=0.0,
-                balance_residual=1e-12,
-                trace=Trace(time, signals),
-            )
-        )
-    return results
-
-
+TRACED = [traced for _, _, traced, _ in SIGNALS]
 NO_RAMPS = (('profile = "trapezoidal"', 'profile = "poly345"'), ("t1_ratio = 0.3333333333333333", ""))
 
 
@@ -89,7 +62,7 @@ def test_a_saved_stream_holds_every_series_facts_and_the_energy_curve(
 ) -> None:
     """A T sweep, a t1 sweep, and a law without ramp times (t1 and t3 shown as 0)."""
     scenario = load_scenario(scenario_copy(tmp_path, name, *replacements))
-    results = made_up(scenario)
+    results = made_up_points(scenario, TRACED)
     path = tmp_path / "sweep.rrd"
     stream = RerunStream(scenario, "save", path, None, announce=False)
     for result in results:
@@ -214,7 +187,7 @@ def test_a_served_stream_announces_its_address_and_serves_until_stopped(
     is done; ``serve`` then blocks until the server ends.  Saved, it says nothing and does not
     block."""
     scenario = load_scenario(ROOT / "scenarios" / "cartesian_trapezoidal_test_T.toml")
-    results = made_up(scenario)[:2]
+    results = made_up_points(scenario, TRACED)[:2]
     quiet = RerunStream(scenario, "save", tmp_path / "quiet.rrd", None, announce=True)
     quiet.close(SweepResult(scenario, results))
     quiet.serve()  # returns at once

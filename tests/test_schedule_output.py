@@ -175,12 +175,6 @@ def test_the_schedule_table_shows_the_record(
         assert [float(value) for _, value in pairs] == pytest.approx(list(row.values()), rel=5e-4, abs=0)
 
 
-def on_bus(cycle: MachineCycle, **changes: float) -> MachineCycle:
-    """``cycle`` on its machine's bus with ``changes`` (``capacitance`` in F, ``supply_voltage`` V)."""
-    bus = cycle.machine.bus
-    return cycle.with_machine(replace(cycle.machine, bus=replace(bus, bus=replace(bus.bus, **changes))))
-
-
 @pytest.mark.parametrize("supply_voltage", [540.0, 450.0])
 def test_a_capacitance_sweep_holds_each_plan_on_each_bus_and_the_chopper_free_capacitance(
     result: ScheduleResult, supply_voltage: float
@@ -189,7 +183,7 @@ def test_a_capacitance_sweep_holds_each_plan_on_each_bus_and_the_chopper_free_ca
     grid.  At the capacitance named chopper-free each plan burns nothing; 1 % below it, it does.
     On the gantry's 540 V bus, and on 450 V, where the chopper's 673 V squared is more than twice
     the supply's (``V_on^2 - V_s^2`` then differs from ``V_on^2 mod V_s^2``)."""
-    cycle = on_bus(result.cycle, supply_voltage=supply_voltage)
+    cycle = result.cycle.with_bus(supply_voltage=supply_voltage)
     plans = {name: plan_of(cycle, getattr(result, name).schedule) for name in PLANS}
     result = replace(result, cycle=cycle, **plans)  # type: ignore[arg-type]
     sweep = capacitance_sweep(result, [3e-4, 1e-3, 5e-3])
@@ -202,12 +196,12 @@ def test_a_capacitance_sweep_holds_each_plan_on_each_bus_and_the_chopper_free_ca
         assert choppers[0] > 0.0 and choppers[-1] == 0.0
         schedule = getattr(result, name).schedule
         for row in rows:
-            found = bus_cycle(on_bus(cycle, capacitance=row["capacitance_F"]), schedule)
+            found = bus_cycle(cycle.with_bus(capacitance=row["capacitance_F"]), schedule)
             assert (row[f"{name}_grid_J"], row[f"{name}_chopper_J"]) == (found.grid, found.chopper)
         free = needed[f"{name}_chopper_free_F"]
         assert rows[0]["capacitance_F"] < free < rows[-1]["capacitance_F"]
-        at = bus_cycle(on_bus(cycle, capacitance=free * (1 + 1e-9)), schedule)
-        below = bus_cycle(on_bus(cycle, capacitance=free * 0.99), schedule)
+        at = bus_cycle(cycle.with_bus(capacitance=free * (1 + 1e-9)), schedule)
+        below = bus_cycle(cycle.with_bus(capacitance=free * 0.99), schedule)
         assert at.chopper <= 1e-9 * at.grid < below.chopper
     assert set(needed) == {f"{name}_chopper_free_F" for name in PLANS}
     assert capacitance_sweep(result, []) == [needed]

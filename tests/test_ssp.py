@@ -31,8 +31,8 @@ from servo_energy.ssp import (
     identifier,
 )
 from servo_energy.sweep import system
+from ssp_hosts import SSD
 
-SSD = "{http://ssp-standard.org/SSP1/SystemStructureDescription}"
 SSC = "{http://ssp-standard.org/SSP1/SystemStructureCommon}"
 SSV = "{http://ssp-standard.org/SSP1/SystemStructureParameterValues}"
 OSP = "{http://opensimulationplatform.com/SSP/OSPAnnotations}"

@@ -199,8 +199,14 @@ class MachineCycle:
         return self.violation(schedule) <= _TOLERANCE
 
     def with_machine(self, machine: Machine) -> MachineCycle:
-        """The same cycle on another machine (e.g. another bus capacitance)."""
+        """The same cycle on another machine."""
         return replace(self, machine=machine)
+
+    def with_bus(self, **changes: float) -> MachineCycle:
+        """The same cycle with ``changes`` to its machine's DC bus (``capacitance`` F,
+        ``supply_voltage`` V, ...)."""
+        bus = self.machine.bus
+        return self.with_machine(replace(self.machine, bus=replace(bus, bus=replace(bus.bus, **changes))))
 
 
 def is_machine_cycle(path: str | Path) -> bool:

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import replace
 from typing import Any
 
 from .bus_cycle import BusCycle, bus_cycle, chopper_free_capacity
@@ -84,8 +83,7 @@ def capacitance_sweep(result: ScheduleResult, capacitances: Sequence[float]) -> 
     bus = cycle.machine.bus
     span = bus.bus.chopper_on**2 - bus.bus.supply_voltage**2
     for capacitance in capacitances:
-        machine = replace(cycle.machine, bus=replace(bus, bus=replace(bus.bus, capacitance=capacitance)))
-        other = cycle.with_machine(machine)
+        other = cycle.with_bus(capacitance=capacitance)
         row: dict[str, Any] = {"capacitance_F": capacitance}
         for name in PLANS:
             found = bus_cycle(other, getattr(result, name).schedule)
