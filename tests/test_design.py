@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -12,7 +13,7 @@ import pytest
 
 from conftest import PLANTS
 from servo_energy.coefficients import round_trip
-from servo_energy.design import Baseline, design_sweep
+from servo_energy.design import MAX_COMBINATIONS, Baseline, design_sweep, parse_grid, write_table
 from servo_energy.drive.drivetrain import DrivetrainParameters
 from servo_energy.drive.parameters import record_values
 from servo_energy.energy import move_energy
@@ -186,3 +187,196 @@ def test_design_refuses_bad_grids_in_one_line(tmp_path: Path, arguments: list[st
         and "Traceback" not in done.stderr
     )
     assert not (tmp_path / "d.csv").exists()
+
+
+def test_a_grid_is_linear_with_both_ends_or_listed() -> None:
+    key, values = parse_grid("motor.inertia=0.002:0.03:15")
+    assert key == "motor.inertia" and values.size == 15
+    assert (values[0], values[-1]) == (0.002, 0.03)
+    assert np.allclose(np.diff(values), (0.03 - 0.002) / 14, rtol=1e-12, atol=0)
+    assert parse_grid("load.mass=20,80.5,400")[1].tolist() == [20.0, 80.5, 400.0]
+    assert parse_grid("load.mass=7:9:1")[1].tolist() == [7.0]
+    assert parse_grid("T=0.5:3:6", flag="--T")[1].tolist() == [0.5, 1.0, 1.5, 2.0, 2.5, 3.0]
+    assert parse_grid(f"load.mass=1:2:{MAX_COMBINATIONS}")[1].size == MAX_COMBINATIONS
+
+
+VARY_FORM = "must be KEY=START:STOP:COUNT or KEY=V1,V2,..."
+T_FORM = "must be START:STOP:COUNT or V1,V2,..."
+COUNT = f"COUNT must be a whole number from 1 to {MAX_COMBINATIONS}"
+
+
+@pytest.mark.parametrize(
+    ("text", "flag", "shown", "reason"),
+    [
+        ("load.mass=1:2:0", "--vary", "load.mass=1:2:0", COUNT),
+        (f"load.mass=1:2:{MAX_COMBINATIONS + 1}", "--vary", f"load.mass=1:2:{MAX_COMBINATIONS + 1}", COUNT),
+        ("T=0.5:3:0", "--T", "0.5:3:0", COUNT),
+        ("load.mass=heavy", "--vary", "load.mass=heavy", VARY_FORM),
+        ("load.mass=1:2:2.5", "--vary", "load.mass=1:2:2.5", VARY_FORM),
+        ("load.mass=1:2:3:4", "--vary", "load.mass=1:2:3:4", VARY_FORM),
+        ("load.mass=1:2:-3", "--vary", "load.mass=1:2:-3", VARY_FORM),
+        ("load.mass=", "--vary", "load.mass=", VARY_FORM),
+        ("=1,2", "--vary", "=1,2", VARY_FORM),
+        ("load.mass=1,inf", "--vary", "load.mass=1,inf", VARY_FORM),
+        ("load.mass=0:nan:3", "--vary", "load.mass=0:nan:3", VARY_FORM),
+        ("T=0.5,x", "--T", "0.5,x", T_FORM),
+        ("T=1,nan", "--T", "1,nan", T_FORM),
+    ],
+)
+def test_a_bad_grid_is_refused_by_flag_text_and_form(text: str, flag: str, shown: str, reason: str) -> None:
+    with pytest.raises(InputError) as refused:
+        parse_grid(text, flag=flag)
+    assert (refused.value.field, refused.value.value, refused.value.reason) == (flag, shown, reason)
+
+
+def design(**changes):  # type: ignore[no-untyped-def]
+    """A small sweep of the Cartesian axis over two masses, with ``changes`` to its arguments."""
+    arguments = {
+        "plant": PLANT,
+        "distance": 0.25,
+        "varied": {"load.mass": np.array([20.0, 80.0])},
+        "durations": np.linspace(0.5, 3.0, 11),
+        "baseline": Baseline("trapezoidal", 1.0),
+    } | changes
+    return design_sweep(**arguments)
+
+
+@pytest.mark.parametrize(
+    ("changes", "field", "value", "reason"),
+    [
+        ({"distance": 0.0}, "--distance", 0.0, "must be a finite number > 0"),
+        ({"distance": -0.25}, "--distance", -0.25, "must be a finite number > 0"),
+        ({"distance": math.inf}, "--distance", math.inf, "must be a finite number > 0"),
+        ({"durations": np.array([1.0, 0.0, 2.0])}, "--T", 0.0, "move times must be > 0 s"),
+        ({"durations": np.array([1.0, -0.5])}, "--T", -0.5, "move times must be > 0 s"),
+        ({"max_duration": 0.49}, "--max-T", 0.49, "is below every --T (the least is 0.5 s)"),
+        ({"profiles": ["zigzag"]}, "profile", "zigzag", f"unknown; choose from {', '.join(PROFILES)}"),
+        (
+            {"varied": {"motor.resistance": np.array([1.0, 0.0])}},
+            "--vary motor.resistance",
+            0.0,
+            "must be a finite number > 0",
+        ),
+        (
+            {"varied": {"load.unbalance": np.array([0.0, 1.0])}},
+            "--vary load.unbalance",
+            1.0,
+            "a gear only",
+        ),
+    ],
+)
+def test_a_bad_sweep_is_refused_by_field_and_value(
+    changes: dict[str, object], field: str, value: object, reason: str
+) -> None:
+    with pytest.raises(InputError) as refused:
+        design(**changes)
+    assert (refused.value.field, refused.value.value) == (field, value)
+    assert reason in refused.value.reason
+
+
+def test_the_combinations_are_bounded_by_the_closed_form_and_the_piecewise_limits(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """plants x laws x T at most MAX_COMBINATIONS, and MAX_PIECEWISE_COMBINATIONS where the round
+    trip is piecewise (the bounds made small to reach them)."""
+    import servo_energy.design as module
+
+    two_laws = {"profiles": ["trapezoidal", "cycloidal"]}  # 2 plants x 2 laws x 11 T = 44
+    monkeypatch.setattr(module, "MAX_COMBINATIONS", 44)
+    assert design(**two_laws).combinations == 44
+    monkeypatch.setattr(module, "MAX_COMBINATIONS", 43)
+    with pytest.raises(InputError) as refused:
+        design(**two_laws)
+    assert (refused.value.field, refused.value.value) == ("--vary/--T/--profiles", 44)
+    assert refused.value.reason == "combinations: at most 43"
+    monkeypatch.setattr(module, "MAX_COMBINATIONS", 10_000_000)
+    lossy = {"varied": {"transmission.efficiency": np.array([0.9, 0.95])}, **two_laws}
+    monkeypatch.setattr(module, "MAX_PIECEWISE_COMBINATIONS", 44)
+    assert design(**lossy).combinations == 44
+    assert design(**two_laws, durations=np.linspace(0.5, 3.0, 12)).combinations == 48  # closed form
+    monkeypatch.setattr(module, "MAX_PIECEWISE_COMBINATIONS", 43)
+    with pytest.raises(InputError) as refused:
+        design(**lossy)
+    assert refused.value.value == 44
+    assert refused.value.reason.startswith("combinations: at most 43 where the round trip is piecewise")
+
+
+def test_a_cycle_time_bound_cuts_the_grid_and_flags_a_choice_it_holds_back() -> None:
+    """Without a bound the light load's optimum lies inside the grid; --max-T below it keeps the T
+    at or below the bound (the bound itself on the grid is kept) and flags the choice."""
+    free = design(profiles=["trapezoidal"])
+    assert not np.any(free.best.at_bound) and not np.any(free.best.on_edge)
+    bound = float(np.min(free.best.duration)) - 0.25
+    held = design(profiles=["trapezoidal"], max_duration=bound)
+    assert np.all(held.best.duration == bound) and np.all(held.best.at_bound)
+    assert np.all(held.best.on_edge) and held.combinations < free.combinations
+    loose = design(profiles=["trapezoidal"], max_duration=3.0)  # cuts nothing
+    assert loose.combinations == free.combinations and not np.any(loose.best.at_bound)
+    fast = design(profiles=["trapezoidal"], durations=np.linspace(0.5, 0.9, 5))  # optimum past the grid
+    assert np.all(fast.best.duration == 0.9) and np.all(fast.best.on_edge)
+    assert not np.any(fast.best.at_bound)
+
+
+def test_the_dwells_hold_a_lifted_load_in_the_closed_form() -> None:
+    """A vertical belt: each choice is the grid's least move energy + 2 dwell R (Kr m g / Kt)^2."""
+    from dataclasses import replace
+
+    unlimited = replace(PLANT, motor=replace(PLANT.motor, max_speed=None, max_torque=None))
+    times = np.linspace(0.5, 3.0, 11)
+    varied = {"load.incline": np.array([0.0, math.pi / 2])}
+    result = design(plant=unlimited, varied=varied, durations=times, dwell=0.4)
+    for row, incline in zip(result.rows(), varied["load.incline"], strict=True):
+        axis = DrivetrainParameters("belt", record_values(unlimited) | {"load.incline": incline}).axis()
+        held = 2 * 0.4 * axis.resistance * (axis.ratio * axis.gravity_force / axis.torque_constant) ** 2
+        assert (held > 0) == (incline > 0)
+        energy, name, t, _ = min(grid_moves(axis, times), key=lambda c: c[:3])
+        assert (row["best_profile"], row["best_T"]) == (name, t)
+        assert row["best_energy"] == pytest.approx(energy + held, rel=1e-12, abs=0)
+
+
+def test_standard_laws_are_reported_apart_only_beside_the_optimal_law() -> None:
+    for profiles in (["trapezoidal", "cycloidal"], ["optimal"]):
+        result = design(profiles=profiles)
+        assert result.best_standard is None
+        assert not any(column.startswith("standard_") for column in result.columns())
+    both = design(profiles=["optimal", "cycloidal"])
+    assert both.best_standard is not None and set(both.best_standard.profile) == {"cycloidal"}
+    assert set(both.best.profile) == {"optimal"}
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_the_table_is_written_as_computed(tmp_path: Path, suffix: str) -> None:
+    result = design(profiles=["optimal", "trapezoidal"])
+    written = write_table(result, tmp_path / f"design{suffix}")
+    assert written == tmp_path / f"design{suffix}" and sorted(tmp_path.iterdir()) == [written]
+    table = result.columns()
+    if suffix == ".parquet":
+        import pyarrow.parquet as pq
+
+        assert pq.read_table(written).to_pydict() == table
+        return
+    with written.open(newline="") as handle:
+        header, *rows = list(csv.reader(handle))
+    assert header == list(table) and len(rows) == 2
+    for row, expected in zip(rows, zip(*table.values(), strict=True), strict=True):
+        assert row == [str(value) for value in expected]
+
+
+def test_the_readme_design_example_runs_in_closed_form(tmp_path: Path) -> None:
+    """The README's command as written (5e6 combinations of a lossless axis without a rated
+    torque: the closed form, not the piecewise bound of 2e5), its table one row per plant."""
+    import shlex
+
+    from conftest import ROOT
+    from servo_energy.cli import main
+
+    readme = (ROOT / "README.md").read_text()
+    command = readme.split("```bash\nservo-energy design ", 1)[1].split("\n```", 1)[0]
+    arguments = shlex.split(command.replace("\\\n", " "))
+    arguments[arguments.index("-o") + 1] = str(tmp_path / "design.csv")
+    arguments[0] = str(ROOT / arguments[0])
+    assert main(["design", *arguments]) == 0
+    with (tmp_path / "design.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == 50 * 50 * 20
+    assert {row["best_profile"] for row in rows} == {"optimal"}

@@ -485,7 +485,7 @@ def test_an_unset_inductance_is_the_resistance_times_one_millisecond() -> None:
 
 def test_a_swept_axis_model_is_the_axis_model_of_each_point() -> None:
     """Values as arrays (a design sweep) give, point by point, the axis model of the scalars; a
-    motor limit of 0 is inf there (None for one plant)."""
+    motor limit of 0 is inf there, None for one plant and for a sweep none of whose points has it."""
     values = record_values(load_plant(PLANTS / "index_table.toml"))
     swept = {
         **values,
@@ -499,6 +499,7 @@ def test_a_swept_axis_model_is_the_axis_model_of_each_point() -> None:
         assert float(model.gravity(0.5)[n]) == pytest.approx(float(point.gravity(0.5)), rel=1e-15, abs=0.0)
         assert model.max_torque[n] == (point.max_torque or math.inf)  # type: ignore[index]
     assert axis_model("gear", values | {"motor.max_torque": 0.0}).max_torque is None
+    assert axis_model("gear", swept | {"motor.rated_torque": np.zeros(3)}).rated_torque is None
 
 
 def test_the_fmu_parameters_and_the_record_give_one_axis_model() -> None:

@@ -178,9 +178,11 @@ def axis_model(kind: str, values: Mapping[str, Real]) -> AxisModel:
 
 
 def _limit(value: Real) -> Real | None:
-    """A motor limit: 0 means none (None for one plant, inf inside a sweep)."""
+    """A motor limit: 0 means none (None where no plant has it, inf for a sweep's plants without it)."""
+    if not np.any(np.asarray(value) > 0.0):
+        return None
     if np.ndim(value) == 0:
-        return float(value) or None
+        return float(value)
     return np.where(np.asarray(value) > 0.0, value, np.inf)
 
 
