@@ -748,6 +748,23 @@ BAD_CYCLES = [
     ("step = 0.001", "step = 0.5", "cosim.step"),
     ("cycles = 4", "cycles = 0", "cycles"),
     ("cycles = 4", "cycles = 5000", "at most 10000000"),
+    ("cycles = 4", "cycles = true", "cycles = True: must be an integer in [1, 10000]"),
+    ("cycles = 4", "cycles = 10001", "cycles = 10001: must be an integer in [1, 10000]"),
+    # 10 000 cycles pass the cycle bound, and meet the steps' bound
+    ("cycles = 4", "cycles = 10000", "cycles = 10000: gives 48000000 co-simulation steps, at most 10000000"),
+    (
+        'machine = "../plants/cartesian_gantry.toml"',
+        "machine = 5",
+        "machine = 5: required: path of a machine record",
+    ),
+    (
+        'machine = "../plants/cartesian_gantry.toml"',
+        "machine = ''",
+        "machine = '': required: path of a machine record",
+    ),
+    ("duty = 4000.0", "duty = 8760.5", "duty = 8760.5: must be <= 8760 h per year"),
+    ("step = 0.001", "step = 0", "cosim.step = 0: must be > 0 (s)"),
+    ("step = 0.001", "step = -0.001", "cosim.step = -0.001: must be > 0 (s)"),
     ("period = 4.8", "period = 0", "period = 0: must be > 0"),
     ('name = "y_out"', 'name = "x_out"', "move[1].name"),
     ("distance = 0.25", 'distance = "far"', "move[0].distance = 'far': must be a finite number (m or rad)"),
@@ -906,6 +923,11 @@ def test_the_cycle_measures_each_kind_of_violation() -> None:
     names = [m.name for m in cycle.moves]
     programmed = cycle.programmed
     assert float(cycle.violation(programmed)) <= 1e-15 and bool(cycle.feasible(programmed))
+    early = programmed.starts.copy()
+    for amount, feasible in ((1e-9, True), (2e-9, False)):  # a schedule may touch its bounds within 1e-9 s
+        early[0] = -amount  # x_out may start at 0 at the earliest
+        assert float(cycle.violation(Schedule(early, programmed.durations))) == amount
+        assert bool(cycle.feasible(Schedule(early, programmed.durations))) is feasible
     cases = {
         # z_place_down may start 0.3 s before x_out and y_out end (2 of them end at 0.8 s): 0.1 s more
         "precedence": ("z_place_down", 0.8 - 0.3 - 0.1, 0.1),
@@ -941,6 +963,32 @@ def test_the_loader_takes_what_is_allowed(tmp_path: Path) -> None:
     path.write_text(many)
     with pytest.raises(ScenarioError, match=r"\[\[move\]\] = 33: required: 1 to 32 move tables"):
         load_machine_cycle(path)
+    path.write_text(head + "move = []\n")
+    with pytest.raises(ScenarioError, match=r"\[\[move\]\] = 0: required: 1 to 32 move tables"):
+        load_machine_cycle(path)
+    path.write_text(head + "[[move]]" + first)  # one move: counted, but x does not come back
+    with pytest.raises(ScenarioError, match="axis x = 0.25: its moves' distances must sum to 0"):
+        load_machine_cycle(path)
+
+
+def test_a_cycle_takes_its_defaults_and_thirty_two_moves(tmp_path: Path) -> None:
+    """Without cycles, duty and [cosim]: 1 cycle, 8760 h per year, a 1 ms step; a duty of 8760 h
+    (the whole year) loads; 32 moves of one axis, out and back, load."""
+    text = CYCLE.read_text().replace('machine = "../plants/', f'machine = "{ROOT / "plants"}/')
+    head = text.split("[[move]]")[0]
+    bare = head.replace("cycles = 4 ", "#").replace("duty = 4000.0", "#")
+    assert "cycles =" not in bare and "duty =" not in bare and "[cosim]" not in bare
+    moves = "".join(
+        f'[[move]]\nname = "m{k}"\naxis = "x"\nprofile = "cycloidal"\ndistance = {(-1) ** k * 0.01}\n'
+        f"duration = 0.1\nstart = {0.1 * k}\n\n"
+        for k in range(32)
+    )
+    path = tmp_path / "defaults.toml"
+    path.write_text(bare + moves)
+    cycle = load_machine_cycle(path)
+    assert (cycle.cycles, cycle.duty_hours, cycle.step, len(cycle.moves)) == (1, 8760.0, 1e-3, 32)
+    path.write_text(bare.replace("objective", "duty = 8760.0\nobjective") + moves)
+    assert load_machine_cycle(path).duty_hours == 8760.0
 
 
 def test_an_axis_makes_its_moves_in_order(tmp_path: Path) -> None:
