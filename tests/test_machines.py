@@ -50,6 +50,7 @@ from servo_energy.machine import MachineBus, MachineRecordError, load_machine
 from servo_energy.machine_cycle import MachineCycle, Schedule, load_machine_cycle
 from servo_energy.plant_record import load_plant
 from servo_energy.regeneration import BusModel, cycle_energy
+from servo_energy.scenario import MAX_STEPS
 from servo_energy.schedule import (
     CHUNK,
     FINAL_STEP,
@@ -730,6 +731,7 @@ BAD_MACHINES = [
 ]
 
 
+MACHINE = 'machine = "../plants/cartesian_gantry.toml"'
 BAD_CYCLES = [
     ("period = 4.8", "period = -1", "period = -1: must be > 0"),
     ("period = 4.8", "period = inf", "period = inf: must be a finite number (s)"),
@@ -752,19 +754,49 @@ BAD_CYCLES = [
     ("cycles = 4", "cycles = 10001", "cycles = 10001: must be an integer in [1, 10000]"),
     # 10 000 cycles pass the cycle bound, and meet the steps' bound
     ("cycles = 4", "cycles = 10000", "cycles = 10000: gives 48000000 co-simulation steps, at most 10000000"),
-    (
-        'machine = "../plants/cartesian_gantry.toml"',
-        "machine = 5",
-        "machine = 5: required: path of a machine record",
-    ),
-    (
-        'machine = "../plants/cartesian_gantry.toml"',
-        "machine = ''",
-        "machine = '': required: path of a machine record",
-    ),
+    *[
+        (MACHINE, f"machine = {bad}", f"machine = {bad}: required: path of a machine record")
+        for bad in ("5", "''")
+    ],
     ("duty = 4000.0", "duty = 8760.5", "duty = 8760.5: must be <= 8760 h per year"),
     ("step = 0.001", "step = 0", "cosim.step = 0: must be > 0 (s)"),
     ("step = 0.001", "step = -0.001", "cosim.step = -0.001: must be > 0 (s)"),
+    ("step = 0.001", "step = 0.0505", "cosim.step = 0.0505: must be <= the shortest T / 10 = 0.05 s"),
+    (
+        MACHINE,
+        'machine = "../plants/cartesian_axis.toml"',  # a plant record, not a machine
+        "cartesian_axis.toml': is not a valid machine record",
+    ),
+    ('name = "x_out"', "name = 5", "move[0].name = 5: required, a unique non-empty string"),
+    ('name = "x_out"', 'name = ""', "move[0].name = '': required, a unique non-empty string"),
+    (
+        "duration = 0.8                   # s, as programmed",
+        "duration = 0",
+        "move[0].duration = 0: must be > 0 (s)",
+    ),
+    *[
+        (
+            'profile = "trapezoidal"',
+            f'profile = "trapezoidal"\nt1_ratio = {bad}',
+            f"move[0].t1_ratio = {bad}: must be in (0, 0.5] (t1 + t3 <= T)",
+        )
+        for bad in (0.0, 0.6)
+    ],
+    (
+        'profile = "trapezoidal"',
+        'profile = "trapezoidal"\nt1_ratio = -0.1',
+        "move[0].t1_ratio = -0.1: must be >= 0 (1)",
+    ),
+    *[
+        ("bounds = [0.6, 1.6]", f"bounds = {bad}", f"move[0].bounds = {shown}: must be [min, max] (s)")
+        for bad, shown in (("[0.6]", "[0.6]"), ("[0.6, 1.0, 1.6]", "[0.6, 1.0, 1.6]"), ("0.6", "0.6"))
+    ],
+    ("bounds = [0.6, 1.6]", "bounds = [0, 1.6]", "move[0].bounds = 0: must be > 0 (s)"),
+    (
+        "bounds = [0.6, 1.6]",
+        "bounds = [0.6, 0.7]",
+        "move[0].bounds = [0.6, 0.7]: must have min <= duration = 0.8 <= max (s)",
+    ),
     ("period = 4.8", "period = 0", "period = 0: must be > 0"),
     ('name = "y_out"', 'name = "x_out"', "move[1].name"),
     ("distance = 0.25", 'distance = "far"', "move[0].distance = 'far': must be a finite number (m or rad)"),
@@ -971,6 +1003,108 @@ def test_the_loader_takes_what_is_allowed(tmp_path: Path) -> None:
         load_machine_cycle(path)
 
 
+def cycle_of(moves: list[tuple[str, str, float, float, str]]) -> str:
+    """A gantry cycle of the given moves: (name, axis, distance m, start s, more TOML), 0.6 s each."""
+    text = (
+        CYCLE.read_text()
+        .split("[[move]]")[0]
+        .replace('machine = "../plants/', f'machine = "{ROOT / "plants"}/')
+    )
+    for name, axis, distance, start, more in moves:
+        text += (
+            f'[[move]]\nname = "{name}"\naxis = "{axis}"\nprofile = "trapezoidal"\n'
+            f"distance = {distance!r}\nduration = 0.6\nstart = {start!r}\n{more}\n"
+        )
+    return text
+
+
+BROKEN = "the programmed schedule breaks a window, an order or a precedence by"
+
+
+@pytest.mark.parametrize(
+    ("moves", "named"),
+    [
+        # the fourth of Z's moves starts 0.1 s before the third ends
+        (
+            [
+                ("down", "z", -0.2, 0.0, ""),
+                ("up", "z", 0.2, 1.0, ""),
+                ("down2", "z", -0.2, 2.0, ""),
+                ("up2", "z", 0.2, 2.5, ""),
+            ],
+            f"move[3].start = 2.5: {BROKEN} 0.1 s",
+        ),
+        # the first starts 0.9 s before its earliest, the second ends 0.1 s after its latest
+        (
+            [("down", "z", -0.2, 0.0, "earliest = 0.9"), ("up", "z", 0.2, 1.0, "latest = 1.5")],
+            f"move[0].start = 0.0: {BROKEN} 0.9 s",
+        ),
+        # Z starts 0.05 s before X's end less its 0.1 s lead; Z's next waits for it, with a long lead
+        (
+            [
+                ("out", "x", 0.25, 0.0, ""),
+                ("down", "z", -0.2, 0.45, 'after = ["out"]\nlead = 0.1'),
+                ("up", "z", 0.2, 1.2, 'after = ["down"]\nlead = 1.0'),
+                ("back", "x", -0.25, 3.0, ""),
+            ],
+            f"move[1].start = 0.45: {BROKEN} 0.05 s",
+        ),
+    ],
+)
+def test_a_broken_program_names_its_worst_move(
+    tmp_path: Path, moves: list[tuple[str, str, float, float, str]], named: str
+) -> None:
+    path = tmp_path / "broken.toml"
+    path.write_text(cycle_of(moves))
+    with pytest.raises(ScenarioError) as refused:
+        load_machine_cycle(path)
+    assert str(refused.value).endswith(named)
+
+
+def test_a_cycle_loads_on_its_bounds(tmp_path: Path) -> None:
+    """What touches a bound loads: t1/T = 0.5, a step of the shortest T / 10, a start 1e-9 s before
+    its earliest, distances summing to 0 within 1e-12 of the largest, 10^7 co-simulation steps
+    (counted as the master counts them, to the nearest); a lead of 0 s where none is given."""
+    text = CYCLE.read_text().replace('machine = "../plants/', f'machine = "{ROOT / "plants"}/')
+    path = tmp_path / "bounds.toml"
+
+    def loads(old: str, new: str) -> MachineCycle:
+        assert old in text
+        path.write_text(text.replace(old, new, 1))
+        return load_machine_cycle(path)
+
+    half = loads('profile = "trapezoidal"', 'profile = "trapezoidal"\nt1_ratio = 0.5')
+    assert half.moves[0].t1_ratio == 0.5
+    assert loads("step = 0.001", "step = 0.05").step == 0.05  # the shortest bound is y's 0.5 s
+    assert (
+        loads("start = 0.0                      # s", "start = 0.0\nearliest = 1e-9").moves[0].earliest
+        == 1e-9
+    )
+    cycle = loads("lead = 0.3                       # s: may start", "# may start")
+    assert cycle.moves[2].lead == 0.0
+    early = cycle.programmed.starts.copy()
+    early[2] = 0.7  # 0.1 s before x_out and y_out end
+    late = float(cycle.violation(Schedule(early, cycle.programmed.durations)))
+    assert late == pytest.approx(0.1, abs=1e-12)
+    for excess in (0.4, 0.6):  # 4.8 s x 2084 cycles / step = 10^7 + excess steps
+        step = 4.8 * 2084 / (MAX_STEPS + excess)
+        path.write_text(
+            text.replace("step = 0.001", f"step = {step!r}").replace("cycles = 4", "cycles = 2084")
+        )
+        if excess < 0.5:
+            assert load_machine_cycle(path).step == step
+            continue
+        with pytest.raises(ScenarioError, match=f"cycles = 2084: gives {MAX_STEPS + 1} co-simulation steps"):
+            load_machine_cycle(path)
+    near = [("down", "z", -0.1, 0.0, ""), ("down2", "z", -0.2, 0.7, ""), ("up", "z", 0.3, 1.4, "")]
+    assert sum(move[2] for move in near) != 0.0  # 0.1 + 0.2 != 0.3 in floating point
+    path.write_text(cycle_of(near))
+    assert len(load_machine_cycle(path).moves) == 3
+    path.write_text(cycle_of([("down", "z", -0.3, 0.0, ""), ("up", "z", 0.3 - 6e-13, 1.0, "")]))
+    with pytest.raises(ScenarioError, match="axis z = -6.*e-13: its moves' distances must sum to 0"):
+        load_machine_cycle(path)
+
+
 def test_a_cycle_takes_its_defaults_and_thirty_two_moves(tmp_path: Path) -> None:
     """Without cycles, duty and [cosim]: 1 cycle, 8760 h per year, a 1 ms step; a duty of 8760 h
     (the whole year) loads; 32 moves of one axis, out and back, load."""
@@ -994,16 +1128,7 @@ def test_a_cycle_takes_its_defaults_and_thirty_two_moves(tmp_path: Path) -> None
 def test_an_axis_makes_its_moves_in_order(tmp_path: Path) -> None:
     """Two moves of one axis, no precedence between them: starting the second 0.1 s before the
     first ends is a violation of 0.1 s."""
-    text = (
-        CYCLE.read_text()
-        .split("[[move]]")[0]
-        .replace('machine = "../plants/', f'machine = "{ROOT / "plants"}/')
-    )
-    for name, distance, start in (("down", -0.2, 0.0), ("up", 0.2, 1.0)):
-        text += (
-            f'[[move]]\nname = "{name}"\naxis = "z"\nprofile = "trapezoidal"\ndistance = {distance}\n'
-            f"duration = 0.6\nstart = {start}\n\n"
-        )
+    text = cycle_of([("down", "z", -0.2, 0.0, ""), ("up", "z", 0.2, 1.0, "")])
     path = tmp_path / "order.toml"
     path.write_text(text)
     cycle = load_machine_cycle(path)

@@ -383,10 +383,10 @@ def _check_cycle(cycle: MachineCycle, where: str) -> None:
         raise ScenarioError(
             where, "cosim.step", cycle.step, f"must be <= the shortest T / 10 = {shortest / 10:g} s"
         )
-    steps = cycle.period * cycle.cycles / cycle.step
+    steps = round(cycle.period * cycle.cycles / cycle.step)  # as the master counts them
     if steps > MAX_STEPS:
         raise ScenarioError(
-            where, "cycles", cycle.cycles, f"gives {steps:.0f} co-simulation steps, at most {MAX_STEPS}"
+            where, "cycles", cycle.cycles, f"gives {steps} co-simulation steps, at most {MAX_STEPS}"
         )
 
 
