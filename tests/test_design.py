@@ -122,12 +122,15 @@ def test_design_command_writes_csv_and_parquet(tmp_path: Path) -> None:
 
 
 def test_the_choice_honours_the_motor_limits_against_brute_force() -> None:
-    """A 2 N m torque limit: the least-energy *feasible* law and T, checked move by move."""
+    """A 3.7 N m torque limit: the least-energy *feasible* law and T, checked move by move. The
+    20 and 80 kg loads' cheapest moves break it, so their choices come later in the order of
+    energy; no move of the grid carries 400 kg within it, so that choice is the cheapest, marked
+    infeasible."""
     from dataclasses import replace
 
     from servo_energy.energy import motor_peaks
 
-    limited = replace(PLANT, motor=replace(PLANT.motor, max_torque=2.0))
+    limited = replace(PLANT, motor=replace(PLANT.motor, max_torque=3.7))
     varied = {"load.mass": np.array([20.0, 80.0, 400.0])}
     times = np.linspace(0.3, 1.5, 25)
     result = design_sweep(limited, 0.25, varied, times, Baseline("trapezoidal", 0.5))
@@ -136,13 +139,14 @@ def test_the_choice_honours_the_motor_limits_against_brute_force() -> None:
         axis = DrivetrainParameters("belt", record_values(limited) | {"load.mass": row["load.mass"]}).axis()
         feasible = [c for c in grid_moves(axis, times) if bool(motor_peaks(axis, c[3]).feasible(axis))]
         assert row["best_feasible"] == bool(feasible)
-        if feasible:
-            energy, name, t, _ = min(feasible, key=lambda c: c[:3])
-            assert (row["best_profile"], row["best_T"]) == (name, t)
-            assert row["best_energy"] == pytest.approx(energy, rel=1e-12)
+        cheapest = min(grid_moves(axis, times), key=lambda c: c[:3])
+        energy, name, t, _ = min(feasible, key=lambda c: c[:3]) if feasible else cheapest
+        assert (row["best_profile"], row["best_T"]) == (name, t)
+        assert row["best_energy"] == pytest.approx(energy, rel=1e-12)
+        assert not motor_peaks(axis, cheapest[3]).feasible(axis)
         assert row["best_T_on_grid_edge"] == (row["best_T"] in (times[0], times[-1]))
-    assert any(not row["baseline_feasible"] for row in rows)  # the heavy load cannot make it in 0.5 s
-    assert not rows[-1]["best_feasible"] or rows[-1]["best_T"] > rows[0]["best_T"]
+    assert [row["best_feasible"] for row in rows] == [True, True, False]
+    assert not any(row["baseline_feasible"] for row in rows)  # no load makes it in 0.5 s
 
 
 @pytest.mark.parametrize(
@@ -221,6 +225,7 @@ COUNT = f"COUNT must be a whole number from 1 to {MAX_COMBINATIONS}"
         ("load.mass=0:nan:3", "--vary", "load.mass=0:nan:3", VARY_FORM),
         ("T=0.5,x", "--T", "0.5,x", T_FORM),
         ("T=1,nan", "--T", "1,nan", T_FORM),
+        ("load.mass=1:2:0:4", "--vary", "load.mass=1:2:0:4", VARY_FORM),  # four parts, not a count
     ],
 )
 def test_a_bad_grid_is_refused_by_flag_text_and_form(text: str, flag: str, shown: str, reason: str) -> None:
@@ -299,22 +304,62 @@ def test_the_combinations_are_bounded_by_the_closed_form_and_the_piecewise_limit
         design(**lossy)
     assert refused.value.value == 44
     assert refused.value.reason.startswith("combinations: at most 43 where the round trip is piecewise")
+    monkeypatch.undo()
+    many = np.linspace(0.5, 3.0, 100_001)  # 2 plants x 1 law x 100 001 T, refused before evaluating
+    with pytest.raises(InputError, match="= 200002: combinations: at most 200000 where the round trip"):
+        design(varied=lossy["varied"], profiles=["trapezoidal"], durations=many)
+    with pytest.raises(InputError, match="= 10000002: combinations: at most 10000000$"):
+        design(profiles=["trapezoidal"], durations=np.linspace(0.5, 3.0, 5_000_001))
+
+
+def test_a_lossless_axis_is_priced_by_its_policy() -> None:
+    """The closed form prices ``net`` only: another policy on a lossless axis is its round trip's
+    price under that policy (here the bus, which pays for what net counts as recovered)."""
+    from servo_energy.regeneration import DEFAULT_BUS, Policy, cycle_energy
+
+    bus = Policy.parse("bus")
+    net, priced = design(profiles=["trapezoidal"]), design(profiles=["trapezoidal"], policy=bus)
+    assert np.all(priced.best.energy > net.best.energy)
+    for row in priced.rows():
+        axis = one_plant({"load.mass": row["load.mass"]})
+        move = get_law("trapezoidal").plan(0.25, row["best_T"], row["best_T"] / 3, row["best_T"] / 3)
+        expected = float(cycle_energy(axis, move, 0.0).priced(bus, DEFAULT_BUS))
+        assert row["best_energy"] == pytest.approx(expected, rel=1e-12, abs=0)
 
 
 def test_a_cycle_time_bound_cuts_the_grid_and_flags_a_choice_it_holds_back() -> None:
-    """Without a bound the light load's optimum lies inside the grid; --max-T below it keeps the T
-    at or below the bound (the bound itself on the grid is kept) and flags the choice."""
-    free = design(profiles=["trapezoidal"])
+    """Without a bound both loads' optima lie inside the grid; --max-T between them keeps every T
+    at or below the bound (the bound itself on the grid is kept, and a T above it by rounding
+    alone) and flags the choice it holds back, not the one below it; a bound that cuts nothing
+    flags nothing, not even a choice on the grid's last T, which is its edge (as is its first)."""
+    trapezoidal = {"profiles": ["trapezoidal"], "varied": {"load.mass": np.array([20.0, 400.0])}}
+    times = np.linspace(0.75, 3.0, 10)  # every 0.25 s
+    free = design(**trapezoidal, durations=times)
+    assert free.best.duration.tolist() == [1.25, 1.75]
     assert not np.any(free.best.at_bound) and not np.any(free.best.on_edge)
-    bound = float(np.min(free.best.duration)) - 0.25
-    held = design(profiles=["trapezoidal"], max_duration=bound)
-    assert np.all(held.best.duration == bound) and np.all(held.best.at_bound)
-    assert np.all(held.best.on_edge) and held.combinations < free.combinations
-    loose = design(profiles=["trapezoidal"], max_duration=3.0)  # cuts nothing
+    held = design(**trapezoidal, durations=times, max_duration=1.5)  # 0.75 to 1.5 s: 4 of the 10 T
+    assert held.best.duration.tolist() == [1.25, 1.5] and held.best.at_bound.tolist() == [False, True]
+    assert held.best.on_edge.tolist() == [False, True] and held.combinations == 2 * 4
+    rounded = design(**trapezoidal, durations=np.array([0.5, 1.0 + 4e-13]), max_duration=1.0)
+    assert rounded.combinations == 2 * 2 and not np.any(rounded.best.at_bound)
+    loose = design(**trapezoidal, durations=times, max_duration=3.0)
     assert loose.combinations == free.combinations and not np.any(loose.best.at_bound)
-    fast = design(profiles=["trapezoidal"], durations=np.linspace(0.5, 0.9, 5))  # optimum past the grid
-    assert np.all(fast.best.duration == 0.9) and np.all(fast.best.on_edge)
-    assert not np.any(fast.best.at_bound)
+    for durations, edge in ((np.linspace(0.6, 0.9, 4), 0.9), (np.linspace(2.0, 3.0, 4), 2.0)):
+        past = design(**trapezoidal, durations=durations, max_duration=3.0)  # the optima lie beyond
+        assert np.all(past.best.duration == edge) and np.all(past.best.on_edge)
+        assert not np.any(past.best.at_bound)
+    single = design(**trapezoidal, durations=np.array([1.0]))
+    assert single.columns()["best_T_on_grid_edge"] == [True, True]
+
+
+def test_few_move_times_and_every_law() -> None:
+    """Two T and five laws (fewer T than laws): each plant's choice is the least of its ten moves."""
+    times = np.array([1.0, 2.0])
+    for row in design(durations=times).rows():
+        axis = one_plant({"load.mass": row["load.mass"]})
+        energy, name, t, _ = min(grid_moves(axis, times), key=lambda c: c[:3])
+        assert (row["best_profile"], row["best_T"]) == (name, t)
+        assert row["best_energy"] == pytest.approx(energy, rel=1e-12, abs=0)
 
 
 def test_the_dwells_hold_a_lifted_load_in_the_closed_form() -> None:
@@ -332,6 +377,11 @@ def test_the_dwells_hold_a_lifted_load_in_the_closed_form() -> None:
         energy, name, t, _ = min(grid_moves(axis, times), key=lambda c: c[:3])
         assert (row["best_profile"], row["best_T"]) == (name, t)
         assert row["best_energy"] == pytest.approx(energy + held, rel=1e-12, abs=0)
+        baseline = get_law("trapezoidal").plan(0.25, 1.0, 1 / 3, 1 / 3)  # t1 = T / 3 unless given
+        baseline_energy = float(move_energy(round_trip(axis), baseline)) + held
+        assert row["baseline_energy"] == pytest.approx(baseline_energy, rel=1e-12, abs=0)
+    still = design(plant=unlimited, varied=varied, durations=times)  # no dwell unless given
+    assert still.best.energy[1] < result.best.energy[1] and still.best.energy[0] == result.best.energy[0]
 
 
 def test_standard_laws_are_reported_apart_only_beside_the_optimal_law() -> None:
@@ -344,9 +394,13 @@ def test_standard_laws_are_reported_apart_only_beside_the_optimal_law() -> None:
     assert set(both.best.profile) == {"optimal"}
 
 
-@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+@pytest.mark.parametrize("suffix", [".csv", ".parquet", ".txt"])
 def test_the_table_is_written_as_computed(tmp_path: Path, suffix: str) -> None:
-    result = design(profiles=["optimal", "trapezoidal"])
+    """As computed, in Parquet for ``.parquet`` and CSV for anything else; the flags are booleans."""
+    result = design(profiles=["optimal", "trapezoidal"], max_duration=1.0)
+    for name, column in result.columns().items():
+        if name.endswith(("_feasible", "_edge", "_max_T")):
+            assert {type(value) for value in column} == {bool}, name
     written = write_table(result, tmp_path / f"design{suffix}")
     assert written == tmp_path / f"design{suffix}" and sorted(tmp_path.iterdir()) == [written]
     table = result.columns()

@@ -146,7 +146,7 @@ def parse_grid(text: str, flag: str = "--vary") -> tuple[str, FloatArray]:
             values = np.array([float(v) for v in spec.split(",")])
     except ValueError:
         raise InputError(flag, shown, f"must be {form}") from None
-    if not key or values.size == 0 or not np.all(np.isfinite(values)):
+    if not key or not np.all(np.isfinite(values)):
         raise InputError(flag, shown, f"must be {form}")
     return key, values
 
@@ -277,7 +277,7 @@ def _rows(record: Any, rows: NDArray[np.intp]) -> Any:
     return replace(record, **changes)
 
 
-def _feasible(axis: AxisModel, move: Move, dwell: float = 0.0) -> NDArray[np.bool_]:
+def _feasible(axis: AxisModel, move: Move, dwell: float) -> NDArray[np.bool_]:
     """Within the motor's speed, torque and rated (RMS) torque limits (all True where it has none)."""
     shape = np.broadcast_shapes(move.shape, np.shape(axis.motor_inertia))
     if not axis.has_limits:
@@ -294,7 +294,7 @@ def _choose(
     names: Sequence[str],
     times: FloatArray,
     check: Check | None,
-    cut: bool = False,
+    cut: bool,
 ) -> Choice:
     """Per plant, the feasible law and T of least energy among ``names`` (the least-energy one
     where no combination is feasible, marked so).
