@@ -1034,6 +1034,16 @@ BROKEN = "the programmed schedule breaks a window, an order or a precedence by"
             ],
             f"move[3].start = 2.5: {BROKEN} 0.1 s",
         ),
+        # the third starts 0.5 s before its earliest; the second starts as the first ends
+        (
+            [
+                ("down", "z", -0.2, 0.0, ""),
+                ("up", "z", 0.2, 0.6, ""),
+                ("down2", "z", -0.2, 2.0, "earliest = 2.5"),
+                ("up2", "z", 0.2, 3.0, ""),
+            ],
+            f"move[2].start = 2.0: {BROKEN} 0.5 s",
+        ),
         # the first starts 0.9 s before its earliest, the second ends 0.1 s after its latest
         (
             [("down", "z", -0.2, 0.0, "earliest = 0.9"), ("up", "z", 0.2, 1.0, "latest = 1.5")],
