@@ -279,6 +279,30 @@ def test_a_bad_sweep_is_refused_by_field_and_value(
     assert reason in refused.value.reason
 
 
+def test_a_choice_found_deep_in_the_order_of_energy() -> None:
+    """A 2.45 N m limit near the Cartesian axis's friction: only the slowest moves keep it, after
+    dozens of cheaper moves of both laws (checked in rounds of every load's next-cheapest); each
+    load's choice is the cheapest that keeps it, or its cheapest of all where none does."""
+    from dataclasses import replace
+
+    from servo_energy.energy import motor_peaks
+
+    limited = replace(PLANT, motor=replace(PLANT.motor, max_torque=2.45))
+    times, laws = np.linspace(1.0, 3.0, 41), ["trapezoidal", "optimal"]
+    masses = np.array([5.0, 20.0, 50.0, 100.0, 200.0, 400.0])
+    result = design(plant=limited, varied={"load.mass": masses}, durations=times, profiles=laws)
+    firsts = []
+    for row in result.rows():
+        axis = DrivetrainParameters("belt", record_values(limited) | {"load.mass": row["load.mass"]}).axis()
+        moves = sorted(c[:3] + (c[3],) for c in grid_moves(axis, times) if c[1] in laws)
+        ranks = [k for k, c in enumerate(moves) if bool(motor_peaks(axis, c[3]).feasible(axis))]
+        energy, name, t, _ = moves[ranks[0] if ranks else 0]
+        assert (row["best_profile"], row["best_T"], row["best_feasible"]) == (name, t, bool(ranks))
+        assert row["best_energy"] == pytest.approx(energy, rel=1e-12, abs=0)
+        firsts += ranks[:1]
+    assert 0 < len(firsts) < len(masses) and max(firsts) > len(laws) + len(times)
+
+
 def test_the_combinations_are_bounded_by_the_closed_form_and_the_piecewise_limits(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
@@ -344,7 +368,11 @@ def test_a_cycle_time_bound_cuts_the_grid_and_flags_a_choice_it_holds_back() -> 
     assert rounded.combinations == 2 * 2 and not np.any(rounded.best.at_bound)
     loose = design(**trapezoidal, durations=times, max_duration=3.0)
     assert loose.combinations == free.combinations and not np.any(loose.best.at_bound)
-    for durations, edge in ((np.linspace(0.6, 0.9, 4), 0.9), (np.linspace(2.0, 3.0, 4), 2.0)):
+    for durations, edge in (
+        (np.linspace(0.6, 0.9, 4), 0.9),
+        (np.linspace(2.0, 3.0, 4), 2.0),
+        (np.linspace(0.6, 0.9, 300), 0.9),  # more T than Python keeps one int object for
+    ):
         past = design(**trapezoidal, durations=durations, max_duration=3.0)  # the optima lie beyond
         assert np.all(past.best.duration == edge) and np.all(past.best.on_edge)
         assert not np.any(past.best.at_bound)
@@ -370,18 +398,18 @@ def test_the_dwells_hold_a_lifted_load_in_the_closed_form() -> None:
     times = np.linspace(0.5, 3.0, 11)
     varied = {"load.incline": np.array([0.0, math.pi / 2])}
     result = design(plant=unlimited, varied=varied, durations=times, dwell=0.4)
-    for row, incline in zip(result.rows(), varied["load.incline"], strict=True):
+    still = design(plant=unlimited, varied=varied, durations=times)  # no dwell unless given
+    for row, incline, unheld in zip(result.rows(), varied["load.incline"], still.best.energy, strict=True):
         axis = DrivetrainParameters("belt", record_values(unlimited) | {"load.incline": incline}).axis()
         held = 2 * 0.4 * axis.resistance * (axis.ratio * axis.gravity_force / axis.torque_constant) ** 2
         assert (held > 0) == (incline > 0)
         energy, name, t, _ = min(grid_moves(axis, times), key=lambda c: c[:3])
         assert (row["best_profile"], row["best_T"]) == (name, t)
         assert row["best_energy"] == pytest.approx(energy + held, rel=1e-12, abs=0)
+        assert unheld == pytest.approx(energy, rel=1e-12, abs=0)
         baseline = get_law("trapezoidal").plan(0.25, 1.0, 1 / 3, 1 / 3)  # t1 = T / 3 unless given
         baseline_energy = float(move_energy(round_trip(axis), baseline)) + held
         assert row["baseline_energy"] == pytest.approx(baseline_energy, rel=1e-12, abs=0)
-    still = design(plant=unlimited, varied=varied, durations=times)  # no dwell unless given
-    assert still.best.energy[1] < result.best.energy[1] and still.best.energy[0] == result.best.energy[0]
 
 
 def test_standard_laws_are_reported_apart_only_beside_the_optimal_law() -> None:
