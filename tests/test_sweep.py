@@ -11,7 +11,7 @@ import pytest
 from conftest import ROOT
 from made_up import made_up_points
 from servo_energy.scenario import load_scenario
-from servo_energy.sweep import SweepResult, closed_form, run_point
+from servo_energy.sweep import SweepResult, closed_form, run_point, run_scenario
 
 SCENARIOS = ROOT / "scenarios"
 
@@ -96,3 +96,30 @@ def test_a_sweep_record_is_every_point_and_both_optima(cheapest_closed: int, che
     assert optimum["cosim"] == record["points"][cheapest_cosim]
     assert optimum["same_point"] is (cheapest_closed == cheapest_cosim)
     assert optimum["varied"] == "t1"
+
+
+def test_a_resumed_sweep_runs_only_the_missing_points(fmus: Path) -> None:
+    """Points already done are kept as they are; each missing one is co-simulated, stored
+    (``finished``) and then reported (``progress``); the result is every point in order."""
+    scenario = load_scenario(SCENARIOS / "cartesian_trapezoidal_test_T.toml").with_round_trips(1)
+    made_up = made_up_points(scenario)
+    missing = {2, 5}
+    done = {p.point.index: p for p in made_up if p.point.index not in missing}
+    calls: list[tuple[str, int]] = []
+    result = run_scenario(
+        scenario,
+        fmus,
+        lambda r: calls.append(("progress", r.point.index)),
+        done=done,
+        finished=lambda r: calls.append(("finished", r.point.index)),
+    )
+    assert [r.point.index for r in result.points] == [p.index for p in scenario.points()]
+    assert sorted(calls) == sorted((kind, k) for kind in ("finished", "progress") for k in missing)
+    assert [kind for kind, _ in calls] == ["finished", "progress"] * 2
+    for r in result.points:
+        if r.point.index in missing:
+            assert abs(r.deviation_percent) < 1.0 and r.trace.time.size > 100
+        else:
+            assert r is done[r.point.index]
+    again = run_scenario(scenario, fmus, done={r.point.index: r for r in result.points})
+    assert [r.point.index for r in again.points] == [p.index for p in scenario.points()]
