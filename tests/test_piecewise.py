@@ -231,6 +231,38 @@ def test_a_lossy_transmission_costs_both_ways() -> None:
     assert float(lossy.peaks.torque) == pytest.approx(peak, rel=1e-12)
 
 
+@pytest.mark.parametrize("gravity", [0.0, 60.0])
+@pytest.mark.parametrize("name", ["trapezoidal", "cycloidal", "poly345"])
+def test_a_load_force_that_changes_sign_inside_a_phase_switches_the_loss_there(
+    name: str, gravity: float
+) -> None:
+    """Strong viscous friction and little Coulomb friction on a lossy screw: the load force ``F = M a +
+    f_v v + F_c + d G`` changes sign inside the deceleration (and, helped by gravity on the return,
+    inside the acceleration), so a phase holds pieces of both transmission branches.  The energies
+    and ``int tau^2`` match first principles (:func:`reference`) both ways."""
+    axis = replace(
+        load_plant(PLANTS / "ballscrew_z.toml").axis(),
+        viscous=500.0,
+        resisting_force=10.0,
+        gravity_force=gravity,
+        efficiency=0.8,
+    )
+    law = get_law(name, round_trip(axis))
+    move = law.plan(0.2, 0.6, 0.2) if law.has_ramp_times else law.plan(0.2, 0.6)
+    edges = np.asarray(move.breakpoints(), dtype=float)
+    for direction in (1, -1):
+        t = np.linspace(0.001, 0.599, 599)
+        force = first_principles(axis, move, direction)(t)[0]
+        crossings = t[1:][np.sign(force[1:]) != np.sign(force[:-1])]
+        assert (np.abs(crossings[:, None] - edges[None, 1:-1]) > 0.01).all()  # inside a phase
+        assert crossings.size > 0
+        profile = move_profile(axis, move, direction)
+        consumed, regenerated, torque_squared = reference(axis, move, direction)
+        assert float(profile.consumed) == pytest.approx(consumed, rel=1e-10)
+        assert float(profile.regenerated) == pytest.approx(regenerated, rel=1e-9, abs=1e-12 * consumed)
+        assert float(profile.torque_squared) == pytest.approx(torque_squared, rel=1e-10)
+
+
 def test_peaks_of_a_lossy_axis_are_exact() -> None:
     """With a constant gravity the pieces' ends hold every extremum of tau: a dense scan agrees."""
     axis = replace(load_plant(PLANTS / "ballscrew_z.toml").axis(), max_speed=None, rated_torque=None)
@@ -266,27 +298,40 @@ def scanned_maximum(axis: AxisModel, move, direction: int) -> tuple[float, float
     return float(scanned[k]), max(float(scanned[k]), -float(refined.fun))
 
 
-@pytest.mark.parametrize("efficiency", [1.0, 0.85])
-def test_peaks_of_an_unbalanced_axis_are_its_maxima(efficiency: float) -> None:
-    """With an unbalance a maximum of ``|tau|`` can lie inside a piece: the peak is the reference
-    maximum (:func:`scanned_maximum`) to 1e-12, never below a sample, and the same inside a sweep
-    of distances and durations as alone."""
-    axis = replace(load_plant(PLANTS / "index_table.toml").axis(), efficiency=efficiency)
-    for name in ("trapezoidal", "cycloidal", "poly345", "optimal"):
+@pytest.mark.parametrize(
+    ("efficiency", "angle", "heavier", "distance", "duration"),
+    [(1.0, 0.0, 1.0, 1.0, 1.2), (0.85, 0.0, 1.0, 1.0, 1.2)]
+    + [(0.92, angle, 3.0, 1.5, 1.0) for angle in (0.7, 1.6, 2.5, -2.8)],
+)
+def test_peaks_of_an_unbalanced_axis_are_its_maxima(
+    efficiency: float, angle: float, heavier: float, distance: float, duration: float
+) -> None:
+    """With an unbalance a maximum of ``|tau|`` can lie inside a piece, between the quadrature's
+    samples (on the index table with its unbalance tripled, at four angles, the largest sample is
+    up to 4e-4 short): the peak is the reference maximum (:func:`scanned_maximum`) to 1e-13 (three
+    steps of the parabolic refinement leave up to 4e-13), never below a sample, and the same inside
+    a sweep of distances and durations as alone."""
+    base = load_plant(PLANTS / "index_table.toml").axis()
+    axis = replace(
+        base, efficiency=efficiency, unbalance_angle=angle, unbalance_torque=heavier * base.unbalance_torque
+    )
+    for name in ("trapezoidal", "cycloidal", "poly345", "poly4567", "optimal"):
         law = get_law(name, round_trip(axis))
-        move = law.plan(1.0, 1.2, 0.4) if law.has_ramp_times else law.plan(1.0, 1.2)
+        ramp = duration / 3.0 if law.has_ramp_times else None
+        move = law.plan(distance, duration, ramp, ramp)
         for direction in (1, -1):
             sample, reference = scanned_maximum(axis, move, direction)
             peak = float(move_profile(axis, move, direction).peak_torque)
             assert peak >= sample * (1.0 - 1e-15)
-            assert peak == pytest.approx(reference, rel=1e-12, abs=0.0)
+            assert peak == pytest.approx(reference, rel=1e-13, abs=0.0)
         durations, distances = np.array([[0.8], [1.2]]), np.array([0.5, 1.0, 3.0])
         ramps = durations / 3.0 if law.has_ramp_times else None
         swept = move_profile(axis, law.plan(distances, durations, ramps, ramps), 1).peak_torque
         for (i, j), duration in np.ndenumerate(np.broadcast_to(durations, (2, 3))):
             ramp = duration / 3.0 if law.has_ramp_times else None
             alone = move_profile(axis, law.plan(float(distances[j]), duration, ramp, ramp), 1).peak_torque
-            assert float(swept[i, j]) == pytest.approx(float(alone), rel=1e-13, abs=0.0)
+            # the sweep cuts each move as its longest (more pieces): the refinements agree to 1e-12
+            assert float(swept[i, j]) == pytest.approx(float(alone), rel=1e-12, abs=0.0)
 
 
 def first_values(axis: AxisModel, move, direction: int, t: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
@@ -354,6 +399,28 @@ def test_a_sweep_equals_its_plants_one_by_one(name: str) -> None:
                 float(getattr(alone, field)), rel=1e-12
             )
         assert float(together.peak_torque[k]) == pytest.approx(float(alone.peak_torque), rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["poly345", "optimal", "cycloidal"])
+def test_a_sweep_of_plants_under_one_move_is_each_plant_alone(name: str) -> None:
+    """Plants swept (masses, efficiencies, an unbalance) under one scalar move: the sweep's shape
+    is the plants', and each element is what its plant gives alone, both ways."""
+    base = load_plant(PLANTS / "index_table.toml").axis()
+    masses, efficiency = np.array([2.0, 8.0, 20.0]), np.array([1.0, 0.9, 0.7])
+    sweep = replace(base, load_inertia=masses, efficiency=efficiency)
+    law = get_law(name, round_trip(base))
+    move = law.plan(1.0, 1.2, 0.4) if law.has_ramp_times else law.plan(1.0, 1.2)
+    for direction in (1, -1):
+        together = move_profile(sweep, move, direction)
+        assert together.consumed.shape == together.peak_torque.shape == (3,)
+        for k in range(3):
+            alone = move_profile(
+                replace(base, load_inertia=masses[k], efficiency=efficiency[k]), move, direction
+            )
+            for field in ("consumed", "regenerated", "torque_squared", "peak_torque"):
+                assert float(getattr(together, field)[k]) == pytest.approx(
+                    float(getattr(alone, field)), rel=1e-12, abs=0.0
+                )
 
 
 def test_a_cycloid_round_trip_splits_into_its_moves_and_dwells() -> None:

@@ -212,35 +212,34 @@ def _peak_torque(
     pieces, *sweep)).
 
     With a constant gravity the pieces' ends hold every extremum of ``tau``.  With an unbalance
-    a maximum can lie inside a piece: the largest sample is refined by ``PEAK_STEPS`` steps of
-    parabolic interpolation, ``x = x1 - (1/2) [(x1-x0)^2 (f1-f2) - (x1-x2)^2 (f1-f0)] /
+    a maximum can lie inside a piece: each piece's largest sample is refined by ``PEAK_STEPS``
+    steps of parabolic interpolation, ``x = x1 - (1/2) [(x1-x0)^2 (f1-f2) - (x1-x2)^2 (f1-f0)] /
     [(x1-x0) (f1-f2) - (x1-x2) (f1-f0)]``, in a bracket around it within its piece, where
-    ``|tau|`` is smooth (``tau`` keeps its sign on a piece).  The result is never below a sample."""
+    ``|tau|`` is smooth (``tau`` keeps its sign on a piece).  Every piece, not only the one with
+    the largest sample: two humps of ``|tau|`` of nearly one height may swap places when refined.
+    The result is never below a sample."""
     values = np.abs(torques)
     peak: FloatArray = np.max(values, axis=(0, 1))
     if not axis.unbalanced:
         return peak
     samples = values.shape[0]
-    # piece-major: sample k of piece j at j * samples + k, so a piece's samples are contiguous
-    flat_values = np.moveaxis(values, 1, 0).reshape(-1, *values.shape[2:])
-    flat_times = np.moveaxis(np.broadcast_to(times, values.shape), 1, 0).reshape(flat_values.shape)
-    piece, k = np.divmod(np.argmax(flat_values, axis=0), samples)
-    centre = piece * samples + np.clip(k, 1, samples - 2)
+    times = np.broadcast_to(times, values.shape)
+    centre = np.clip(np.argmax(values, axis=0), 1, samples - 2)  # each piece's, (pieces, *sweep)
 
     def around(array: FloatArray, offset: int) -> FloatArray:
         taken: FloatArray = np.take_along_axis(array, (centre + offset)[None], axis=0)[0]
         return taken
 
-    x0, x1, x2 = (around(flat_times, d) for d in (-1, 0, 1))
-    f0, f1, f2 = (around(flat_values, d) for d in (-1, 0, 1))
+    x0, x1, x2 = (around(times, d) for d in (-1, 0, 1))
+    f0, f1, f2 = (around(values, d) for d in (-1, 0, 1))
     for _ in range(PEAK_STEPS):
         numerator = (x1 - x0) ** 2 * (f1 - f2) - (x1 - x2) ** 2 * (f1 - f0)
         denominator = (x1 - x0) * (f1 - f2) - (x1 - x2) * (f1 - f0)
         safe = denominator != 0.0
         x = x1 - 0.5 * numerator / np.where(safe, denominator, 1.0)
         x = np.clip(np.where(safe, x, x1), x0, x2)
-        f = np.abs(torque_along(axis, move, direction, x[None]).torque[0])
-        peak = np.maximum(peak, f)
+        f = np.abs(torque_along(axis, move, direction, x).torque)
+        peak = np.maximum(peak, np.max(f, axis=0))
         # keep the largest value in the middle of the bracket
         better, left = f > f1, x < x1
         x0, f0, x2, f2 = (
