@@ -18,7 +18,7 @@ from conftest import PLANTS, axes, gauss_legendre, moves, phase_mesh
 from servo_energy.coefficients import move_coefficients, round_trip
 from servo_energy.energy import motor_peaks, move_energy, report, rms_torque
 from servo_energy.laws import PROFILES, get_law
-from servo_energy.piecewise import move_profile
+from servo_energy.piecewise import move_profile, piece_bounds
 from servo_energy.plant import AxisModel
 from servo_energy.plant_record import load_plant
 from servo_energy.regeneration import DEFAULT_BUS, BusModel, CycleEnergy, Policy, cycle_energy
@@ -231,6 +231,25 @@ def test_a_lossy_transmission_costs_both_ways() -> None:
     assert float(lossy.peaks.torque) == pytest.approx(peak, rel=1e-12)
 
 
+def planned(axis: AxisModel, name: str, distance: float, duration: float):  # type: ignore[no-untyped-def]
+    """``name``'s move over ``distance`` in ``duration`` s, its ramps (if it has them) a third of it."""
+    law = get_law(name, round_trip(axis))
+    ramp = duration / 3.0 if law.has_ramp_times else None
+    return law.plan(distance, duration, ramp, ramp)
+
+
+def viscous_screw(gravity: float) -> AxisModel:
+    """The ball screw with strong viscous (500 N s/m) and little Coulomb friction (10 N), 80 %
+    efficient, under ``gravity`` N: its load force changes sign inside a phase."""
+    return replace(
+        load_plant(PLANTS / "ballscrew_z.toml").axis(),
+        viscous=500.0,
+        resisting_force=10.0,
+        gravity_force=gravity,
+        efficiency=0.8,
+    )
+
+
 @pytest.mark.parametrize("gravity", [0.0, 60.0])
 @pytest.mark.parametrize("name", ["trapezoidal", "cycloidal", "poly345"])
 def test_a_load_force_that_changes_sign_inside_a_phase_switches_the_loss_there(
@@ -240,15 +259,8 @@ def test_a_load_force_that_changes_sign_inside_a_phase_switches_the_loss_there(
     f_v v + F_c + d G`` changes sign inside the deceleration (and, helped by gravity on the return,
     inside the acceleration), so a phase holds pieces of both transmission branches.  The energies
     and ``int tau^2`` match first principles (:func:`reference`) both ways."""
-    axis = replace(
-        load_plant(PLANTS / "ballscrew_z.toml").axis(),
-        viscous=500.0,
-        resisting_force=10.0,
-        gravity_force=gravity,
-        efficiency=0.8,
-    )
-    law = get_law(name, round_trip(axis))
-    move = law.plan(0.2, 0.6, 0.2) if law.has_ramp_times else law.plan(0.2, 0.6)
+    axis = viscous_screw(gravity)
+    move = planned(axis, name, 0.2, 0.6)
     edges = np.asarray(move.breakpoints(), dtype=float)
     for direction in (1, -1):
         t = np.linspace(0.001, 0.599, 599)
@@ -256,11 +268,69 @@ def test_a_load_force_that_changes_sign_inside_a_phase_switches_the_loss_there(
         crossings = t[1:][np.sign(force[1:]) != np.sign(force[:-1])]
         assert (np.abs(crossings[:, None] - edges[None, 1:-1]) > 0.01).all()  # inside a phase
         assert crossings.size > 0
-        profile = move_profile(axis, move, direction)
-        consumed, regenerated, torque_squared = reference(axis, move, direction)
-        assert float(profile.consumed) == pytest.approx(consumed, rel=1e-10)
-        assert float(profile.regenerated) == pytest.approx(regenerated, rel=1e-9, abs=1e-12 * consumed)
-        assert float(profile.torque_squared) == pytest.approx(torque_squared, rel=1e-10)
+        assert_as_first_principles(axis, move, direction)
+
+
+def assert_as_first_principles(axis: AxisModel, move, direction: int, rel: float = 1e-10) -> None:  # type: ignore[no-untyped-def]
+    """The move's consumed and regenerated energies and ``int tau^2`` are the reference's
+    (:func:`reference`) to ``rel``, and its peak the reference maximum (:func:`scanned_maximum`)."""
+    profile = move_profile(axis, move, direction)
+    consumed, regenerated, torque_squared = reference(axis, move, direction)
+    assert float(profile.consumed) == pytest.approx(consumed, rel=rel)
+    assert float(profile.regenerated) == pytest.approx(regenerated, rel=rel, abs=1e-12 * consumed)
+    assert float(profile.torque_squared) == pytest.approx(torque_squared, rel=rel)
+    assert float(profile.peak_torque) == pytest.approx(scanned_maximum(axis, move, direction)[1], rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["trapezoidal", "cycloidal", "poly345"])
+def test_a_small_gear_whose_load_torques_stay_below_one_newton_metre(name: str) -> None:
+    """A lossy gear whose load torque stays within +-1 N m (the transmission's branch is chosen by
+    the sign of ``F``, whatever its size) and changes sign in the deceleration: as first
+    principles, both ways."""
+    axis = replace(
+        load_plant(PLANTS / "index_table.toml").axis(),
+        load_inertia=0.05,
+        viscous=0.2,
+        resisting_force=0.05,
+        unbalance_torque=0.0,
+        efficiency=0.8,
+    )
+    move = planned(axis, name, 1.0, 1.2)
+    t = np.linspace(1e-6, 1.2 - 1e-6, 1201)
+    for direction in (1, -1):
+        force = first_principles(axis, move, direction)(t)[0]
+        assert np.max(np.abs(force)) < 1.0 and np.any(force > 0.0) and np.any(force < 0.0)
+        assert_as_first_principles(axis, move, direction)
+
+
+@pytest.mark.parametrize("name", ["trapezoidal", "poly345", "optimal"])
+def test_a_long_unbalanced_move_is_cut_finely_enough(name: str) -> None:
+    """30 rad (nearly five turns) of an unbalanced table: each phase is cut into intervals of at
+    most ``UNBALANCE_STEP`` of rotation, and its ``U cos(q + phi)`` terms integrate as first
+    principles (cut into only four intervals a phase, 8-point Gauss-Legendre is 1e-5 off)."""
+    axis = load_plant(PLANTS / "index_table.toml").axis()
+    move = planned(axis, name, 30.0, 6.0)
+    for direction in (1, -1):
+        assert_as_first_principles(axis, move, direction, rel=1e-9)
+
+
+def test_the_pieces_end_where_their_signs_change() -> None:
+    """On every piece ``F``, ``tau`` and ``p`` keep one sign up to 1e-10 of the move's duration
+    from its ends: each root is found to that (the Illinois steps; bisection alone would leave
+    2^-16 of a cut interval), and each of the three does change sign in the move."""
+    axis = viscous_screw(60.0)
+    inset = 1e-10 * 0.6
+    for name in ("poly345", "poly4567", "optimal"):
+        move = get_law(name, round_trip(axis)).plan(0.2, 0.6)
+        for direction in (1, -1):
+            starts, ends = piece_bounds(axis, move, direction)
+            wide = ends - starts > 4.0 * inset
+            at = first_principles(axis, move, direction)
+            first, middle, last = (
+                np.sign(np.stack(at(t[wide]))) for t in (starts + inset, 0.5 * (starts + ends), ends - inset)
+            )
+            assert (first == middle).all() and (last == middle).all()
+            assert (np.ptp(middle, axis=1) == 2.0).all()  # F, tau and p each take both signs
 
 
 def test_peaks_of_a_lossy_axis_are_exact() -> None:

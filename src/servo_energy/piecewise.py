@@ -342,7 +342,7 @@ def cycloid_profile(axis: AxisModel, move: Move, direction: int) -> MoveProfile:
     cruise = duration - t1 - t3
     cruise_energy = current * (axis.resistance * current + back_emf * top) * cruise
     torque_squared = torque**2 * cruise
-    peak = np.abs(torque) * (cruise > 0.0)
+    peak = np.zeros(shape)  # the ramps' ends (a = 0) hold the cruise's torque
     phases: list[list[FloatArray]] = [[], []]  # accelerating, decelerating: each in time order
     for energies, width, offset, sign in ((phases[0], t1, -0.5, 1.0), (phases[1], t3, 0.5, -1.0)):
         c, cs, ws = 0.5 * top, offset * top, sign * top * math.pi / (2.0 * width)
