@@ -182,11 +182,13 @@ def test_policies_bracket_each_other() -> None:
     assert priced["efficiency:0"] == pytest.approx(float(cycle.consumed), rel=1e-13)
 
 
-def test_bus_closed_form_against_a_fine_simulation_of_the_same_powers() -> None:
+@pytest.mark.parametrize("name", ["trapezoidal", "cycloidal"])
+def test_bus_closed_form_against_a_fine_simulation_of_the_same_powers(name: str) -> None:
     """The capacitor as an ODE, dS = -p_dc dt clipped at 0 and full, stepped finely through the
-    same electrical power: the closed form's grid and chopper energies over 3 round trips."""
+    same electrical power: the closed form's grid and chopper energies over 3 round trips (the
+    pieces must come in time order: the capacitor fills and empties inside the moves)."""
     axis = load_plant(PLANTS / "ballscrew_z.toml").axis()
-    move = get_law("trapezoidal").plan(0.2, 0.7, 0.7 / 3)
+    move = get_law(name).plan(0.2, 0.7, 0.7 / 3)
     dwell, trips, bus = 0.25, 3, BusModel(inverter_efficiency=0.95, storable_energy=30.0)
     cycle = cycle_energy(axis, move, dwell)
     grid, chopper = cycle.bus(bus, trips)
@@ -285,13 +287,15 @@ def assert_as_first_principles(axis: AxisModel, move, direction: int, rel: float
 @pytest.mark.parametrize("name", ["trapezoidal", "cycloidal", "poly345"])
 def test_a_small_gear_whose_load_torques_stay_below_one_newton_metre(name: str) -> None:
     """A lossy gear whose load torque stays within +-1 N m (the transmission's branch is chosen by
-    the sign of ``F``, whatever its size) and changes sign in the deceleration: as first
-    principles, both ways."""
+    the sign of ``F``, whatever its size), under a constant 0.4 N m of gravity: the return's
+    cruise is overhauled (-0.1 N m) and its acceleration changes sign.  As first principles,
+    both ways."""
     axis = replace(
         load_plant(PLANTS / "index_table.toml").axis(),
         load_inertia=0.05,
         viscous=0.2,
         resisting_force=0.05,
+        gravity_force=0.4,
         unbalance_torque=0.0,
         efficiency=0.8,
     )
@@ -299,7 +303,8 @@ def test_a_small_gear_whose_load_torques_stay_below_one_newton_metre(name: str) 
     t = np.linspace(1e-6, 1.2 - 1e-6, 1201)
     for direction in (1, -1):
         force = first_principles(axis, move, direction)(t)[0]
-        assert np.max(np.abs(force)) < 1.0 and np.any(force > 0.0) and np.any(force < 0.0)
+        assert np.max(np.abs(force)) < 1.0 and np.any(force > 0.0)
+        assert np.any(force < 0.0) == (direction < 0)
         assert_as_first_principles(axis, move, direction)
 
 
