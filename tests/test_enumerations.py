@@ -11,7 +11,14 @@ import pytest
 
 from servo_energy.drive.parameters import COORDINATE_UNITS
 from servo_energy.errors import InputError
-from servo_energy.fmi.enumerations import ENUMERATIONS, MOTION_LAW, SUPPLY, TIMING, TRANSMISSION_KIND
+from servo_energy.fmi.enumerations import (
+    ENUMERATIONS,
+    MOTION_LAW,
+    SUPPLY,
+    TIMING,
+    TRANSMISSION_KIND,
+    Enumeration,
+)
 from servo_energy.fmi.units import BASE_UNITS, resolve
 from servo_energy.names import LINEAR_KINDS, PROFILES, TIMINGS, TRANSMISSION_KINDS, coordinate
 
@@ -26,7 +33,7 @@ def test_the_enumerations_carry_the_names_users_choose_between() -> None:
 
 
 @pytest.mark.parametrize("enumeration", ENUMERATIONS, ids=lambda e: e.name)
-def test_item_k_is_the_integer_k_plus_one_both_ways(enumeration) -> None:  # type: ignore[no-untyped-def]
+def test_item_k_is_the_integer_k_plus_one_both_ways(enumeration: Enumeration) -> None:
     for k, item in enumerate(enumeration.items):
         assert enumeration.value(item) == k + 1
         assert enumeration.item("x", k + 1) == item
