@@ -483,8 +483,7 @@ def test_a_sweep_of_plants_under_one_move_is_each_plant_alone(name: str) -> None
     base = load_plant(PLANTS / "index_table.toml").axis()
     masses, efficiency = np.array([2.0, 8.0, 20.0]), np.array([1.0, 0.9, 0.7])
     sweep = replace(base, load_inertia=masses, efficiency=efficiency)
-    law = get_law(name, round_trip(base))
-    move = law.plan(1.0, 1.2, 0.4) if law.has_ramp_times else law.plan(1.0, 1.2)
+    move = planned(base, name, 1.0, 1.2)
     for direction in (1, -1):
         together = move_profile(sweep, move, direction)
         assert together.consumed.shape == together.peak_torque.shape == (3,)
