@@ -319,6 +319,36 @@ def test_a_long_unbalanced_move_is_cut_finely_enough(name: str) -> None:
         assert_as_first_principles(axis, move, direction, rel=1e-9)
 
 
+@pytest.mark.parametrize(
+    ("plant", "name", "distance", "duration"),
+    [
+        ("cartesian_axis", "poly345", 0.1, 0.5),
+        ("cartesian_axis", "poly4567", 0.1, 0.5),
+        ("index_table", "poly345", 3.0, 1.0),
+    ],
+)
+def test_a_voltage_that_reverses_only_late_in_the_deceleration(
+    plant: str, name: str, distance: float, duration: float
+) -> None:
+    """Shipped plants, within their torque limits, whose back-EMF dominates ``e = R i + Ke v / Kr``.
+    The motor brakes (``i < 0``) from about 0.55 T and regenerates; only past the peak braking
+    does ``e`` turn negative (the winding's loss exceeds the power returned: ``p = e i > 0`` while
+    braking), and positive again before ``i`` returns to friction's sign.  Both roots of ``e`` lie
+    after every stationary point of ``F`` and ``i``; only that of ``e`` (``J' j + (b' + Ke Kt / (R
+    Kr^2)) a = 0``) separates them, and without it a piece holds both signs of ``p``."""
+    axis = load_plant(PLANTS / f"{plant}.toml").axis()
+    move = get_law(name, round_trip(axis)).plan(distance, duration)
+    t = np.linspace(0.0, duration, 20_001)[1:-1]
+    braking = t[np.argmin(move.at_time(t).a)]
+    for direction in (1, -1):
+        _, torque, power = first_principles(axis, move, direction)(t)
+        current = torque / axis.torque_constant
+        reversals, returns = (t[np.flatnonzero(np.diff(np.sign(x)) != 0)] for x in (power / current, current))
+        assert len(reversals) == 2 and braking < reversals[0] and reversals[1] < returns[-1]
+        assert float(move_profile(axis, move, direction).peak_torque) < float(axis.max_torque)
+        assert_as_first_principles(axis, move, direction)
+
+
 def test_the_pieces_end_where_their_signs_change() -> None:
     """On every piece ``F``, ``tau`` and ``p`` keep one sign up to 1e-10 of the move's duration
     from its ends: each root is found to that (the Illinois steps; bisection alone would leave
