@@ -186,6 +186,12 @@ def main() -> None:
         "--json", type=Path, help="write every mutant and its outcome here, updated as each disk run ends"
     )
     args = parser.parse_args()
+    if not (ROOT / args.module).is_file():
+        parser.error(
+            f"module: no file {args.module!r} in {ROOT} (give its path, e.g. src/servo_energy/plant.py)"
+        )
+    if args.lines and not all(line.strip().isdigit() for line in args.lines.split(",")):
+        parser.error(f"--lines: {args.lines!r} is not a comma-separated list of line numbers")
     started = time.monotonic()
     with tempfile.TemporaryDirectory(prefix="servo_energy_mutation_") as scratch:
         work = Path(scratch) / "repo"
