@@ -319,12 +319,27 @@ def test_a_long_unbalanced_move_is_cut_finely_enough(name: str) -> None:
         assert_as_first_principles(axis, move, direction, rel=1e-9)
 
 
+def assert_voltage_reverses_late(axis: AxisModel, move) -> None:  # type: ignore[no-untyped-def]
+    """Both ways: ``e`` changes sign exactly twice, both after the peak braking (the most negative
+    ``a``) and before ``i``'s last return to friction's sign; the move is as first principles."""
+    duration = float(move.duration)
+    t = np.linspace(0.0, duration, 20_001)[1:-1]
+    braking = t[np.argmin(move.at_time(t).a)]
+    for direction in (1, -1):
+        _, torque, power = first_principles(axis, move, direction)(t)
+        current = torque / axis.torque_constant
+        reversals, returns = (t[np.flatnonzero(np.diff(np.sign(x)) != 0)] for x in (power / current, current))
+        assert len(reversals) == 2 and braking < reversals[0] and reversals[1] < returns[-1]
+        assert_as_first_principles(axis, move, direction)
+
+
 @pytest.mark.parametrize(
     ("plant", "name", "distance", "duration"),
     [
         ("cartesian_axis", "poly345", 0.1, 0.5),
         ("cartesian_axis", "poly4567", 0.1, 0.5),
         ("index_table", "poly345", 3.0, 1.0),
+        ("cartesian_axis", "poly345", 0.1, 0.538),  # e dips below zero by little, over 0.02 T
     ],
 )
 def test_a_voltage_that_reverses_only_late_in_the_deceleration(
@@ -335,18 +350,22 @@ def test_a_voltage_that_reverses_only_late_in_the_deceleration(
     does ``e`` turn negative (the winding's loss exceeds the power returned: ``p = e i > 0`` while
     braking), and positive again before ``i`` returns to friction's sign.  Both roots of ``e`` lie
     after every stationary point of ``F`` and ``i``; only that of ``e`` (``J' j + (b' + Ke Kt / (R
-    Kr^2)) a = 0``) separates them, and without it a piece holds both signs of ``p``."""
+    Kr^2)) a = 0``) separates them, and without it, or with it a little off where the dip is
+    narrow, a piece holds both signs of ``p``."""
     axis = load_plant(PLANTS / f"{plant}.toml").axis()
     move = get_law(name, round_trip(axis)).plan(distance, duration)
-    t = np.linspace(0.0, duration, 20_001)[1:-1]
-    braking = t[np.argmin(move.at_time(t).a)]
     for direction in (1, -1):
-        _, torque, power = first_principles(axis, move, direction)(t)
-        current = torque / axis.torque_constant
-        reversals, returns = (t[np.flatnonzero(np.diff(np.sign(x)) != 0)] for x in (power / current, current))
-        assert len(reversals) == 2 and braking < reversals[0] and reversals[1] < returns[-1]
         assert float(move_profile(axis, move, direction).peak_torque) < float(axis.max_torque)
-        assert_as_first_principles(axis, move, direction)
+    assert_voltage_reverses_late(axis, move)
+
+
+def test_a_weak_motors_voltage_reverses_late_too() -> None:
+    """The direct bench with ten times its winding's resistance (``Ke Kt / R`` = 1.16 N m s/rad:
+    the back-EMF's share of ``e``'s stationary point is as small as a viscous friction's of 1 N m
+    s/rad would be), 1 rad in 71 ms of poly345: ``e`` reverses twice, late, over 0.07 T."""
+    base = load_plant(PLANTS / "servo_bench_direct.toml").axis()
+    axis = replace(base, resistance=10.0 * base.resistance)
+    assert_voltage_reverses_late(axis, get_law("poly345", round_trip(axis)).plan(1.0, 0.071))
 
 
 def test_the_pieces_end_where_their_signs_change() -> None:
