@@ -135,11 +135,8 @@ class Cycloidal(ThreePhaseLaw):
 
     def ramp(self, u: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         phase = math.pi * u
-        return (
-            0.5 * (u - np.sin(phase) / math.pi),
-            0.5 * (1.0 - np.cos(phase)),
-            0.5 * math.pi * np.sin(phase),
-        )
+        sine = np.sin(phase)
+        return 0.5 * (u - sine / math.pi), 0.5 * (1.0 - np.cos(phase)), 0.5 * math.pi * sine
 
     def critical_times(self, move: Move, inertia: Real, viscous: Real) -> list[Real]:
         """One per ramp, in closed form.
