@@ -57,20 +57,21 @@ class ThreePhaseLaw(MotionLaw):
         v0 = self.cruise_speed(move)
         tc = np.clip(t, 0.0, duration)
         decel_start = duration - t3
-        g_up, v_up, a_up = self.ramp(np.clip(tc / t1, 0.0, 1.0))
-        g_dn, v_dn, a_dn = self.ramp(np.clip(1.0 - (tc - decel_start) / t3, 0.0, 1.0))
         accel, decel = tc <= t1, tc > decel_start
+        # one ramp evaluation: u runs up the acceleration and down the deceleration
+        u = np.where(accel, tc / t1, np.where(decel, 1.0 - (tc - decel_start) / t3, 1.0))
+        g, speed, slope = self.ramp(np.clip(u, 0.0, 1.0))
         q = np.where(
             accel,
-            v0 * t1 * g_up,
+            v0 * t1 * g,
             np.where(
                 decel,
-                v0 * (decel_start - t1 / 2.0) + v0 * t3 * (0.5 - g_dn),
+                v0 * (decel_start - t1 / 2.0) + v0 * t3 * (0.5 - g),
                 v0 * (tc - t1 / 2.0),
             ),
         )
-        v = v0 * np.where(accel, v_up, np.where(decel, v_dn, 1.0))
-        a = v0 * np.where(accel, a_up / t1, np.where(decel, -a_dn / t3, 0.0))
+        v = v0 * np.where(accel | decel, speed, 1.0)
+        a = v0 * np.where(accel, slope / t1, np.where(decel, -slope / t3, 0.0))
         return at_rest_outside(move, t, Kinematics(q, v, a))
 
     def integrals(self, move: Move) -> tuple[Real, Real]:
