@@ -174,6 +174,12 @@ def test_the_gravity_torque_is_the_potentials_difference_quotient(gravity: float
         assert transmission.gravity_torque(theta, theta) == pytest.approx(holding, rel=1e-15, abs=0.0)
 
 
+# 2 mF between a 540 V supply (0.5 ohm) and a 673 V chopper (20 ohm)
+BUS = DcBus(
+    capacitance=2e-3, supply_voltage=540.0, supply_resistance=0.5, chopper_on=673.0, chopper_resistance=20.0
+)
+
+
 @pytest.mark.parametrize("step", [1e-5, 3e-4, 1e-3, 7e-3, 0.1])
 @pytest.mark.parametrize("voltage", [300.0, 540.0, 600.0, 673.0])
 @pytest.mark.parametrize("load", [-60e3, -20e3, -2e3, 0.0, 2e3, 20e3])
@@ -184,13 +190,7 @@ def test_a_bus_step_solves_its_midpoint_equation(step: float, voltage: float, lo
     the grid gives ``V_s i_rect(Vm)``, the chopper burns ``g Vm^2``.  Steps from 10 us to 0.1 s
     (C / h from 200 S down to 0.02 S, where the rectifier's 2 S steers Newton), motoring and
     regenerating beyond the chopper's 22.6 kW."""
-    bus = DcBus(
-        capacitance=2e-3,
-        supply_voltage=540.0,
-        supply_resistance=0.5,
-        chopper_on=673.0,
-        chopper_resistance=20.0,
-    )
+    bus = BUS
     v1, vm, grid, chopper = bus.step(step, load, voltage)
     assert vm == pytest.approx(0.5 * (voltage + v1), rel=1e-15)
     conductance = chopper / (vm * vm)
@@ -205,6 +205,16 @@ def test_a_bus_step_solves_its_midpoint_equation(step: float, voltage: float, lo
         assert v1 == bus.chopper_on
     else:
         assert v1 >= bus.chopper_on
+
+
+def test_the_capacitance_storing_an_energy_is_the_one_that_stores_it() -> None:
+    """``C (V_on^2 - V_s^2) / 2`` both ways: 2 mF between 540 V and 673 V hold 161.329 J, and
+    ``capacitance_storing`` of any energy is the capacitance whose ``storable_energy`` it is."""
+    assert BUS.storable_energy == pytest.approx(161.329, rel=1e-12)
+    assert BUS.capacitance_storing(161.329) == pytest.approx(2e-3, rel=1e-12)
+    for energy in (1e-3, 50.0, 1e4):
+        other = DcBus(**{**vars(BUS), "capacitance": BUS.capacitance_storing(energy)})
+        assert other.storable_energy == pytest.approx(energy, rel=1e-12)
 
 
 GAINS = {"position_gain": 50.0, "speed_bandwidth": 300.0, "current_bandwidth": 3e3, "position_window": 1e-4}

@@ -80,8 +80,6 @@ def capacitance_sweep(result: ScheduleResult, capacitances: Sequence[float]) -> 
     """Each plan's grid and chopper energy (J per cycle) on the same bus with each capacitance (F),
     and the capacitance at which each plan needs no chopper (F; absent where none suffices)."""
     cycle, rows = result.cycle, []
-    bus = cycle.machine.bus
-    span = bus.bus.chopper_on**2 - bus.bus.supply_voltage**2
     for capacitance in capacitances:
         other = cycle.with_bus(capacitance=capacitance)
         row: dict[str, Any] = {"capacitance_F": capacitance}
@@ -93,7 +91,7 @@ def capacitance_sweep(result: ScheduleResult, capacitances: Sequence[float]) -> 
     for name in PLANS:
         capacity = chopper_free_capacity(cycle, getattr(result, name).schedule)
         if math.isfinite(capacity):
-            needed[f"{name}_chopper_free_F"] = 2.0 * capacity / span
+            needed[f"{name}_chopper_free_F"] = cycle.machine.bus.bus.capacitance_storing(capacity)
     return [*rows, needed] if needed else rows
 
 

@@ -239,6 +239,11 @@ class DcBus:
         """``C (V_on^2 - V_s^2) / 2``: regenerated energy the capacitor holds before the chopper, J."""
         return 0.5 * self.capacitance * (self.chopper_on**2 - self.supply_voltage**2)
 
+    def capacitance_storing(self, energy: float) -> float:
+        """``C = 2 E / (V_on^2 - V_s^2)``: the capacitance, F, whose :attr:`storable_energy` is
+        ``energy`` J on this bus's voltages."""
+        return 2.0 * energy / (self.chopper_on**2 - self.supply_voltage**2)
+
     def rectifier_current(self, voltage: float) -> float:
         """``i_rect = max(0, (V_s - V) / R_s)``, A."""
         return max(0.0, (self.supply_voltage - voltage) / self.supply_resistance)
