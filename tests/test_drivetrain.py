@@ -190,21 +190,20 @@ def test_a_bus_step_solves_its_midpoint_equation(step: float, voltage: float, lo
     the grid gives ``V_s i_rect(Vm)``, the chopper burns ``g Vm^2``.  Steps from 10 us to 0.1 s
     (C / h from 200 S down to 0.02 S, where the rectifier's 2 S steers Newton), motoring and
     regenerating beyond the chopper's 22.6 kW."""
-    bus = BUS
-    v1, vm, grid, chopper = bus.step(step, load, voltage)
+    v1, vm, grid, chopper = BUS.step(step, load, voltage)
     assert vm == pytest.approx(0.5 * (voltage + v1), rel=1e-15)
     conductance = chopper / (vm * vm)
-    assert 0.0 <= conductance <= (1.0 + 1e-12) / bus.chopper_resistance
-    assert grid == pytest.approx(bus.supply_voltage * bus.rectifier_current(vm), rel=1e-12, abs=0.0)
-    terms = (bus.capacitance / step * (v1 - voltage), bus.rectifier_current(vm), load / vm, conductance * vm)
+    assert 0.0 <= conductance <= (1.0 + 1e-12) / BUS.chopper_resistance
+    assert grid == pytest.approx(BUS.supply_voltage * BUS.rectifier_current(vm), rel=1e-12, abs=0.0)
+    terms = (BUS.capacitance / step * (v1 - voltage), BUS.rectifier_current(vm), load / vm, conductance * vm)
     residual = terms[0] - terms[1] + terms[2] + terms[3]
     assert abs(residual) <= 1e-9 * (sum(abs(term) for term in terms) + 1.0)
     if conductance == 0.0:
-        assert v1 <= bus.chopper_on * (1.0 + 1e-12)
-    elif conductance < (1.0 - 1e-12) / bus.chopper_resistance:
-        assert v1 == bus.chopper_on
+        assert v1 <= BUS.chopper_on * (1.0 + 1e-12)
+    elif conductance < (1.0 - 1e-12) / BUS.chopper_resistance:
+        assert v1 == BUS.chopper_on
     else:
-        assert v1 >= bus.chopper_on
+        assert v1 >= BUS.chopper_on
 
 
 def test_the_capacitance_storing_an_energy_is_the_one_that_stores_it() -> None:
