@@ -77,12 +77,18 @@ GANTRY = ROOT / "plants" / "cartesian_gantry.toml"
 BUS_KEYS = ("capacitance", "supply_voltage", "supply_resistance", "chopper_on", "chopper_resistance")
 
 
-def fine_simulation(
-    axes: list[AxisTimeline], period: float, bus: MachineBus, step: float = 1e-5, events: list | None = None
-) -> tuple[float, float, float, float]:  # type: ignore[type-arg]
-    """``(grid, chopper, peak grid power, peak chopper power)`` per cycle in the steady state,
-    integrated numerically (3-point Gauss-Legendre on each interval; the peaks sampled at the
-    intervals' middles)."""
+def fine_simulation(  # type: ignore[type-arg]
+    axes: list[AxisTimeline],
+    period: float,
+    bus: MachineBus,
+    step: float = 1e-5,
+    events: list | None = None,
+    cycles: int | None = None,
+) -> tuple[float, float, float, float]:
+    """``(grid, chopper, peak grid power, peak chopper power)`` per cycle in the steady state, or
+    the mean (and the largest peaks) of ``cycles`` cycles from an empty capacitor, integrated
+    numerically (3-point Gauss-Legendre on each interval; the peaks sampled at the intervals'
+    middles)."""
     edges = np.unique(
         np.clip(
             np.concatenate([np.arange(0.0, period, step), [period], *(a.breakpoints() for a in axes)]),
@@ -124,7 +130,8 @@ def fine_simulation(
     capacity, stored = bus.storable_energy, 0.0
     previous = -1.0
     lows, widths = middle - half, 2.0 * half
-    for _ in range(64):
+    sums = np.zeros(4)  # grid, chopper, and the largest peaks, over the cycles
+    for _ in range(cycles or 64):
         start, grid, chopper, peak, chopper_peak = stored, 0.0, 0.0, 0.0, 0.0
         found: list[tuple[float, float]] = []  # (time, level) where it empties or fills, interpolated
         for energy, p, low, width in zip(
@@ -146,11 +153,14 @@ def fine_simulation(
                 chopper += burnt
                 if burnt > 0.0:
                     chopper_peak = max(chopper_peak, -p)
-        if abs(stored - start) <= 1e-12 * capacity and previous >= 0.0:
+        sums = np.array([sums[0] + grid, sums[1] + chopper, max(sums[2], peak), max(sums[3], chopper_peak)])
+        if cycles is None and abs(stored - start) <= 1e-12 * capacity and previous >= 0.0:
             break
         previous = start
     if events is not None:
         events.extend(found)
+    if cycles is not None:
+        return sums[0] / cycles, sums[1] / cycles, sums[2], sums[3]
     return grid, chopper, peak, chopper_peak
 
 
@@ -180,6 +190,30 @@ def test_bus_closed_form_equals_a_fine_simulation(seed: int, capacitance: float)
         nearest = min(found, key=lambda event: abs(event[0] - instant) + (event[1] != level))
         assert nearest[1] == level and nearest[0] == pytest.approx(instant, abs=2e-6)
     assert len(events) > 0 or capacitance > 1e-3
+
+
+@pytest.mark.parametrize("cycles", [1, 2, 5])
+def test_the_mean_of_cycles_from_an_empty_capacitor_equals_a_fine_simulation(cycles: int) -> None:
+    """As co-simulated: ``cycles`` cycles from an empty capacitor, their grid and chopper energy
+    the mean per cycle and their peaks the largest; a rectifier returns nothing.  The capacitor
+    holds 5.755 J at the steady cycle's start, which the grid supplies once, in the first cycle:
+    ``grid = load + chopper + stored_end / cycles``, ``stored_end / cycles`` above the steady state."""
+    cycle, schedule = random_cycle(2, 2.0e-4)
+    found = bus_cycle(cycle, schedule, cycles=cycles)
+    grid, chopper, peak, chopper_peak = fine_simulation(
+        timelines(cycle, schedule), cycle.period, cycle.machine.bus, cycles=cycles
+    )
+    assert (found.cycles, found.returned, found.stored) == (cycles, 0.0, 0.0)
+    assert found.grid == pytest.approx(grid, rel=1e-9)
+    assert found.chopper == pytest.approx(chopper, rel=1e-9, abs=1e-9 * grid)
+    assert found.peak_grid_power == pytest.approx(peak, rel=1e-3)
+    assert found.peak_chopper_power == pytest.approx(chopper_peak, rel=1e-3)
+    steady = bus_cycle(cycle, schedule)
+    assert steady.stored == pytest.approx(5.755, abs=1e-3) and found.stored_end == pytest.approx(
+        steady.stored
+    )
+    assert found.grid == pytest.approx(found.load + found.chopper + found.stored_end / cycles, rel=1e-12)
+    assert found.grid - steady.grid == pytest.approx(steady.stored / cycles, rel=1e-9)
 
 
 @pytest.mark.parametrize(
