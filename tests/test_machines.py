@@ -190,6 +190,16 @@ def test_bus_closed_form_equals_a_fine_simulation(seed: int, capacitance: float)
         nearest = min(found, key=lambda event: abs(event[0] - instant) + (event[1] != level))
         assert nearest[1] == level and nearest[0] == pytest.approx(instant, abs=2e-6)
     assert len(events) > 0 or capacitance > 1e-3
+    assert exact.returned == 0.0  # a rectifier
+    # every empty and fill instant is recorded, so between two levels strictly inside (0, E_max)
+    # the capacitor changed by what the inverters took, -int P dt: the levels' times are theirs
+    times = exact.levels[:, 0]
+    assert np.all(np.diff(times) >= 0.0) and times[0] > 0.0 and times[-1] == cycle.period
+    drawn = bus_power(timelines(cycle, schedule), cycle.period).cumulative(times)
+    inner = (levels > 0.0) & (levels < capacity)
+    between = inner[:-1] & inner[1:]
+    assert np.count_nonzero(between) >= 10
+    assert np.diff(levels)[between] == pytest.approx(-np.diff(drawn)[between], rel=0.0, abs=1e-9 * capacity)
 
 
 @pytest.mark.parametrize("cycles", [1, 2, 5])
@@ -422,7 +432,8 @@ def test_regenerative_supply_equals_a_fine_simulation() -> None:
     grid, _, peak, _ = fine_simulation(timelines(cycle, schedule), cycle.period, cycle.machine.bus)
     assert exact.grid == pytest.approx(grid, rel=1e-9)
     assert exact.chopper == 0.0 and exact.returned > 1.0
-    assert np.all(exact.levels[:, 1] == 0.0) and exact.stored == 0.0
+    assert np.all(exact.levels[:, 1] == 0.0) and exact.stored == 0.0 and exact.stored_end == 0.0
+    assert exact.peak_chopper_power == 0.0 and exact.cycles == 1
     assert exact.peak_grid_power == pytest.approx(peak, rel=1e-3)
 
 
