@@ -32,6 +32,8 @@ from servo_energy.bus_cycle import (
     AxisTimeline,
     BusCycle,
     PlacedMove,
+    _largest,
+    _roots_inside,
     bus_cycle,
     bus_power,
     chopper_free_capacity,
@@ -200,6 +202,28 @@ def test_bus_closed_form_equals_a_fine_simulation(seed: int, capacitance: float)
     between = inner[:-1] & inner[1:]
     assert np.count_nonzero(between) >= 10
     assert np.diff(levels)[between] == pytest.approx(-np.diff(drawn)[between], rel=0.0, abs=1e-9 * capacity)
+
+
+@pytest.mark.parametrize(
+    ("series", "roots", "largest"),
+    [
+        ([3.0], [], 3.0),  # a constant: no root, its value
+        ([0.2, 1.0], [-0.2], 1.2),  # 0.2 + x
+        ([0.5, -2.0], [0.25], 2.5),  # 0.5 - 2 x: largest at x = -1
+        ([0.0, 0.0, 1.0], [-(0.5**0.5), 0.5**0.5], 1.0),  # T2 = 2 x^2 - 1
+        ([0.0, 4.0, 0.0, 1.0], [0.0], 5.0),  # 4 T1 + T3 = 4 x^3 + x: one real root
+        ([0.0, 1.0, 0.0, 1.0], [-(0.5**0.5), 0.0, 0.5**0.5], 2.0),  # T1 + T3 = 4 x^3 - 2 x
+    ],
+)
+def test_the_roots_and_largest_value_of_a_low_degree_series(
+    series: list[float], roots: list[float], largest: float
+) -> None:
+    """The bus's kernels on Chebyshev series of degree 0 to 3 (a segment's ``P``, trimmed below
+    rounding, may be of any degree down to 0): the real roots strictly inside (-1, 1) and the
+    largest value on [-1, 1], in closed form."""
+    c = np.array(series)
+    assert _roots_inside(c, -1.0, 1.0) == pytest.approx(roots, abs=1e-15)
+    assert _largest(c, -1.0, 1.0) == pytest.approx(largest, rel=1e-15)
 
 
 @pytest.mark.parametrize("cycles", [1, 2, 5])
