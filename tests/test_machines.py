@@ -440,13 +440,21 @@ def test_the_peaks_in_pieces_of_under_a_joule(scale: float, capacitance: float, 
     whatever its size."""
     cycle, schedule = one_axis_cycle(capacitance, "trapezoidal", scale, supply)
     exact = bus_cycle(cycle, schedule)
+    events: list[tuple[float, float]] = []
     grid, chopper, peak, chopper_peak = fine_simulation(
-        timelines(cycle, schedule), cycle.period, cycle.machine.bus
+        timelines(cycle, schedule), cycle.period, cycle.machine.bus, events=events
     )
     assert exact.grid == pytest.approx(grid, rel=1e-9, abs=0.0)
     assert exact.chopper == pytest.approx(chopper, rel=1e-9, abs=1e-12 * grid)
     assert exact.peak_grid_power == pytest.approx(peak, rel=1e-3, abs=0.0)
     assert exact.peak_chopper_power == pytest.approx(chopper_peak, rel=1e-3, abs=0.0)
+    # each instant the capacitor fills, with less than 1 J of room before, is recorded
+    capacity = cycle.machine.bus.storable_energy
+    times, levels = exact.levels[:, 0], exact.levels[:, 1]
+    filled = times[1:][(levels[1:] == capacity) & (levels[:-1] < capacity)]
+    fills = [instant for instant, level in events if level > 0.0]
+    assert len(fills) == len(filled) and (len(fills) > 0) == (capacitance == 1e-6)  # 0.08 J: it fills
+    assert filled == pytest.approx(fills, abs=2e-6)
     assert_batch_equals_single(cycle, schedule, np.random.default_rng(5), 4)
 
 
