@@ -79,12 +79,12 @@ GANTRY = ROOT / "plants" / "cartesian_gantry.toml"
 BUS_KEYS = ("capacitance", "supply_voltage", "supply_resistance", "chopper_on", "chopper_resistance")
 
 
-def fine_simulation(  # type: ignore[type-arg]
+def fine_simulation(
     axes: list[AxisTimeline],
     period: float,
     bus: MachineBus,
     step: float = 1e-5,
-    events: list | None = None,
+    events: list[tuple[float, float]] | None = None,
     cycles: int | None = None,
 ) -> tuple[float, float, float, float]:
     """``(grid, chopper, peak grid power, peak chopper power)`` per cycle in the steady state, or

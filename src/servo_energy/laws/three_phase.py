@@ -58,15 +58,15 @@ class ThreePhaseLaw(MotionLaw):
         tc = np.clip(t, 0.0, duration)
         decel_start = duration - t3
         accel, decel = tc <= t1, tc > decel_start
-        # one ramp evaluation: u runs up the acceleration and down the deceleration
+        # one ramp evaluation, (G, g, g') at u: u runs up the acceleration and down the deceleration
         u = np.where(accel, tc / t1, np.where(decel, 1.0 - (tc - decel_start) / t3, 1.0))
-        g, speed, slope = self.ramp(np.clip(u, 0.0, 1.0))
+        covered, speed, slope = self.ramp(np.clip(u, 0.0, 1.0))
         q = np.where(
             accel,
-            v0 * t1 * g,
+            v0 * t1 * covered,
             np.where(
                 decel,
-                v0 * (decel_start - t1 / 2.0) + v0 * t3 * (0.5 - g),
+                v0 * (decel_start - t1 / 2.0) + v0 * t3 * (0.5 - covered),
                 v0 * (tc - t1 / 2.0),
             ),
         )
