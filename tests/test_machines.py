@@ -243,9 +243,8 @@ def test_the_mean_of_cycles_from_an_empty_capacitor_equals_a_fine_simulation(cyc
     assert found.peak_grid_power == pytest.approx(peak, rel=1e-3)
     assert found.peak_chopper_power == pytest.approx(chopper_peak, rel=1e-3)
     steady = bus_cycle(cycle, schedule)
-    assert steady.stored == pytest.approx(5.755, abs=1e-3) and found.stored_end == pytest.approx(
-        steady.stored
-    )
+    assert steady.stored == pytest.approx(5.755, abs=1e-3)
+    assert found.stored_end == pytest.approx(steady.stored)
     assert found.grid == pytest.approx(found.load + found.chopper + found.stored_end / cycles, rel=1e-12)
     assert found.grid - steady.grid == pytest.approx(steady.stored / cycles, rel=1e-9)
 
