@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import astuple
+from dataclasses import astuple, replace
 
 import numpy as np
 import pytest
@@ -212,7 +212,7 @@ def test_the_capacitance_storing_an_energy_is_the_one_that_stores_it() -> None:
     assert BUS.storable_energy == pytest.approx(161.329, rel=1e-12)
     assert BUS.capacitance_storing(161.329) == pytest.approx(2e-3, rel=1e-12)
     for energy in (1e-3, 50.0, 1e4):
-        other = DcBus(**{**vars(BUS), "capacitance": BUS.capacitance_storing(energy)})
+        other = replace(BUS, capacitance=BUS.capacitance_storing(energy))
         assert other.storable_energy == pytest.approx(energy, rel=1e-12)
 
 

@@ -30,6 +30,7 @@ def test_the_enumerations_carry_the_names_users_choose_between() -> None:
     assert TIMING.items == TIMINGS == ("given", "T", "t1", "both")
     assert SUPPLY.items == ("rectifier", "regenerative")
     assert len({e.name for e in ENUMERATIONS}) == len(ENUMERATIONS)
+    assert TRANSMISSION_KIND.legend() == "1 belt, 2 gear, 3 screw, 4 rack"
 
 
 @pytest.mark.parametrize("enumeration", ENUMERATIONS, ids=lambda e: e.name)
@@ -38,7 +39,6 @@ def test_item_k_is_the_integer_k_plus_one_both_ways(enumeration: Enumeration) ->
         assert enumeration.value(item) == k + 1
         assert enumeration.item("x", k + 1) == item
     assert enumeration.legend().split(", ")[-1] == f"{len(enumeration.items)} {enumeration.items[-1]}"
-    assert TRANSMISSION_KIND.legend() == "1 belt, 2 gear, 3 screw, 4 rack"
 
 
 def test_an_unknown_item_is_refused_with_the_choices() -> None:

@@ -132,7 +132,7 @@ def fine_simulation(
     capacity, stored = bus.storable_energy, 0.0
     previous = -1.0
     lows, widths = middle - half, 2.0 * half
-    sums = np.zeros(4)  # grid, chopper, and the largest peaks, over the cycles
+    per_cycle = []  # (grid, chopper, peak, chopper peak) of each cycle
     for _ in range(cycles or 64):
         start, grid, chopper, peak, chopper_peak = stored, 0.0, 0.0, 0.0, 0.0
         found: list[tuple[float, float]] = []  # (time, level) where it empties or fills, interpolated
@@ -155,14 +155,15 @@ def fine_simulation(
                 chopper += burnt
                 if burnt > 0.0:
                     chopper_peak = max(chopper_peak, -p)
-        sums = np.array([sums[0] + grid, sums[1] + chopper, max(sums[2], peak), max(sums[3], chopper_peak)])
+        per_cycle.append((grid, chopper, peak, chopper_peak))
         if cycles is None and abs(stored - start) <= 1e-12 * capacity and previous >= 0.0:
             break
         previous = start
     if events is not None:
         events.extend(found)
     if cycles is not None:
-        return sums[0] / cycles, sums[1] / cycles, sums[2], sums[3]
+        grids, choppers, peaks, chopper_peaks = zip(*per_cycle, strict=True)
+        return sum(grids) / cycles, sum(choppers) / cycles, max(peaks), max(chopper_peaks)
     return grid, chopper, peak, chopper_peak
 
 

@@ -360,9 +360,10 @@ def test_a_voltage_that_reverses_only_late_in_the_deceleration(
 
 
 def test_a_weak_motors_voltage_reverses_late_too() -> None:
-    """The direct bench with ten times its winding's resistance (``Ke Kt / R`` = 1.16 N m s/rad:
-    the back-EMF's share of ``e``'s stationary point is as small as a viscous friction's of 1 N m
-    s/rad would be), 1 rad in 71 ms of poly345: ``e`` reverses twice, late, 0.05 T apart."""
+    """The direct bench with ten times its winding's resistance: the back-EMF term of ``e``'s
+    stationary point, ``Ke Kt / R`` = 1.16 N m s/rad, is of the order of a strong viscous
+    friction's, so both terms place it.  1 rad in 71 ms of poly345: ``e`` reverses twice, late,
+    0.05 T apart."""
     base = load_plant(PLANTS / "servo_bench_direct.toml").axis()
     axis = replace(base, resistance=10.0 * base.resistance)
     assert_voltage_reverses_late(axis, get_law("poly345", round_trip(axis)).plan(1.0, 0.071))
