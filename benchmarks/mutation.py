@@ -21,8 +21,10 @@ Killed when a test fails or times out (a loop), survived when the tests pass, un
 test executes the line, incompetent when the mutant does not compile; mutations inside
 annotations are counted apart (never evaluated under ``from __future__ import annotations``).
 Tests that run the package in a subprocess (the CLI, the FMUs) see the mutant only on disk, so
-give the fast path in-process tests.  Prints the score and one line per survivor (operator, line,
-function, the mutated line) for docs/testing.md, where each survivor gets its reason.
+give the fast path in-process tests.  Each outcome is printed as it ends with its operator and
+occurrence (``#k``: ``mutate_code(source, operator, k)`` rebuilds the mutant), so a stopped run
+still names its survivors; at the end, the score and one line per survivor (operator, occurrence,
+line, function, the mutated line) for docs/testing.md, where each survivor gets its reason.
 """
 
 from __future__ import annotations
@@ -144,7 +146,8 @@ def disk_outcomes(
             save(json_path, chosen, outcomes)
             line = chosen[index]["start_pos"][0]  # type: ignore[index]
             print(
-                f"disk {done}/{len(waiting)}: line {line} {chosen[index]['operator_name']}: {found}",
+                f"disk {done}/{len(waiting)}: line {line} {chosen[index]['operator_name']} "
+                f"#{chosen[index]['occurrence']}: {found}",
                 flush=True,
             )
     return len(waiting)
@@ -254,7 +257,8 @@ def report(
         if result in ("survived", "uncovered"):
             line = int(mutation["start_pos"][0])  # type: ignore[index]
             print(
-                f"{result}: {mutation['operator_name']} line {line} in {mutation['definition_name']}: "
+                f"{result}: {mutation['operator_name']} #{mutation['occurrence']} line {line} "
+                f"in {mutation['definition_name']}: "
                 f"{lines[line - 1].strip()}"
             )
 

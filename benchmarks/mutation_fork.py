@@ -420,7 +420,7 @@ def main() -> None:
         mutation = plan["mutants"][index]
         print(
             f"{len(outcomes)}/{len(plan['mutants'])} {outcome}: line {mutation['start_pos'][0]} "
-            f"{mutation['operator_name']}, {time.monotonic() - began:.0f} s",
+            f"{mutation['operator_name']} #{mutation['occurrence']}, {time.monotonic() - began:.0f} s",
             flush=True,
         )
     results = [{**m, "outcome": outcomes[i]} for i, m in enumerate(plan["mutants"])]
