@@ -29,6 +29,7 @@ import servo_energy.schedule as schedule_module
 from machine_cases import CYCLE, one_axis_cycle, random_cycle, with_axis_plant, with_profile
 from servo_energy.bus_batch import bus_cycles
 from servo_energy.bus_cycle import (
+    NODES,
     AxisTimeline,
     BusCycle,
     PlacedMove,
@@ -370,6 +371,24 @@ def test_a_segment_whose_interpolant_has_not_converged_is_halved() -> None:
     axes = timelines(cycle, schedule)
     assert len(bus_power(axes, cycle.period).a) > cut_count(axes, cycle.period) + 100
     assert_equals_fine_simulation(cycle, schedule)
+
+
+def test_every_halved_interpolant_equals_the_power_inside_its_segment() -> None:
+    """24 000 rad per move: the axis's own cuts (256 per phase) lie about 31 rad apart, five turns
+    of the unbalance's ``U g cos q`` each, which no degree-23 interpolant resolves (unhalved, 3e-5
+    of the largest power off). Halved, each segment's interpolant equals ``P = sum_k p_dc,k`` at
+    random times inside it to 1e-13 of the largest power, ``TAIL`` (what the peak grid power and
+    every root and fill instant are taken from; 9e-15 measured)."""
+    cycle, schedule = spinning_unbalance(24000.0)
+    axes = timelines(cycle, schedule)
+    power = bus_power(axes, cycle.period)
+    x = np.random.default_rng(3).uniform(-1.0, 1.0, (len(power.a), 5))
+    t = 0.5 * (power.a + power.b)[:, None] + 0.5 * (power.b - power.a)[:, None] * x
+    exact = sum(axis.dc_power(t.ravel()) for axis in axes).reshape(t.shape)
+    interpolant = np.einsum(
+        "skn,sn->sk", np.polynomial.chebyshev.chebvander(x, NODES - 1), power.coefficients
+    )
+    assert np.max(np.abs(interpolant - exact)) < 1e-13 * power.scale
 
 
 def test_the_last_halving_allowed_leaves_segments_and_interpolants_matched(
