@@ -6,20 +6,22 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from fmu_host import Loaded
-from machine_cases import CYCLE, random_cycle
+from machine_cases import CYCLE, one_axis_cycle, random_cycle
 from servo_energy.drive.bus_system import BusSystem
 from servo_energy.drive.drivetrain import Drivetrain, DrivetrainParameters
 from servo_energy.drive.parameters import record_values
+from servo_energy.errors import InputError
 from servo_energy.fmi.enumerations import SUPPLY, TRANSMISSION_KIND
-from servo_energy.fmi.interfaces import BUS_PORTS, DC_BUS, PLANT
-from servo_energy.machine_cosim import run_machine
-from servo_energy.machine_cycle import load_machine_cycle
+from servo_energy.fmi.interfaces import BUS_PORTS, DC_BUS, MAX_AXIS_MOVES, PLANT
+from servo_energy.machine_cosim import machine_system, run_machine
+from servo_energy.machine_cycle import Schedule, load_machine_cycle
 from servo_energy.plant_record import load_plant
 from test_rerun import read
 
@@ -167,7 +169,7 @@ def test_the_shipped_gantry_cosimulated(fmus: Path) -> None:
     assert abs(record["grid_deviation_percent"]) <= 0.5
     assert abs(record["chopper_deviation_percent"]) <= 0.5
     assert record["closed_form_chopper_J"] > 50.0  # the capacitor fills: the chopper works
-    assert abs(run.balance_residual) <= 1e-9 and run.plant_residual <= 1e-9
+    assert run.balance_residual <= 1e-9 and run.plant_residual <= 1e-9
     for name, axis in record["axes"].items():
         assert axis["cosim_dc_J"] == pytest.approx(axis["closed_form_dc_J"], rel=5e-3), name
     # every axis's reference returns to 0 and the bus rests above the supply voltage
@@ -176,7 +178,12 @@ def test_the_shipped_gantry_cosimulated(fmus: Path) -> None:
 
 @pytest.mark.parametrize(("seed", "capacitance"), [(11, 3e-4), (12, 1.5e-3), (13, 5.5e-4)])
 def test_random_machine_cycles_cosimulated(fmus: Path, seed: int, capacitance: float) -> None:
+    """Random durations, offsets and ramps (t1/T of each trapezoid in [0.2, 0.5]): the grid,
+    chopper and each axis's DC-link energy against the closed form (0.5 %), both balances, each
+    meter against its component's own integral, each plant on the shared bus's voltage."""
     cycle, schedule = random_cycle(seed, capacitance)
+    ratios = iter(np.random.default_rng(seed).uniform(0.2, 0.5, len(cycle.moves)))
+    cycle = replace(cycle, moves=tuple(replace(m, t1_ratio=float(next(ratios))) for m in cycle.moves))
     run = run_machine(cycle, schedule, fmus)
     record = run.record()
     assert abs(record["grid_deviation_percent"]) <= 0.5
@@ -184,7 +191,37 @@ def test_random_machine_cycles_cosimulated(fmus: Path, seed: int, capacitance: f
     assert abs(record["cosim_chopper_J"] - chopper) <= 5e-3 * max(
         chopper, 0.01 * record["closed_form_grid_J"]
     )
-    assert abs(run.balance_residual) <= 1e-9 and run.plant_residual <= 1e-9
+    assert run.balance_residual <= 1e-9 and run.plant_residual <= 1e-9
+    trace, cycles = run.trace, cycle.cycles
+    for name, axis in record["axes"].items():
+        assert axis["cosim_dc_J"] == pytest.approx(axis["closed_form_dc_J"], rel=5e-3), name
+        own = float(trace[f"{name}_plant.energy_dc_link"][-1]) / cycles
+        assert axis["cosim_dc_J"] == pytest.approx(own, rel=1e-9), name
+        # Gauss-Seidel: each step a plant runs on the voltage the bus ended the step before with
+        seen = trace[f"{name}_plant.dc_bus_voltage"][1:]
+        np.testing.assert_array_equal(seen, trace["bus.dc_link_voltage"][:-1], err_msg=name)
+    assert run.grid == pytest.approx(float(trace["bus.energy_grid"][-1]) / cycles, rel=1e-9)
+    assert run.chopper == pytest.approx(float(trace["bus.energy_chopper"][-1]) / cycles, rel=1e-9, abs=1e-12)
+
+
+def test_an_axis_takes_as_many_moves_as_its_planner_and_no_more(fmus: Path) -> None:
+    """X alone, its out-and-back pair four times in a period four times as long: its
+    ``MAX_AXIS_MOVES`` moves co-simulate and equal the closed form; a ninth is refused by name."""
+    cycle, schedule = one_axis_cycle(2e-4, "trapezoidal")
+    repeats = MAX_AXIS_MOVES // len(cycle.moves)
+    period = repeats * cycle.period
+    cycle = replace(cycle, moves=cycle.moves * repeats, period=period, cycles=1)
+    starts = np.concatenate([schedule.starts + k * period / repeats for k in range(repeats)])
+    schedule = Schedule(starts, np.tile(schedule.durations, repeats))
+    assert len(cycle.moves_of(0)) == MAX_AXIS_MOVES
+    record = run_machine(cycle, schedule, fmus).record()
+    assert abs(record["grid_deviation_percent"]) <= 0.5
+    x = record["axes"]["x"]
+    assert x["cosim_dc_J"] == pytest.approx(x["closed_form_dc_J"], rel=5e-3)
+    extra = replace(cycle, moves=(*cycle.moves, cycle.moves[0]))
+    longer = Schedule(np.append(starts, starts[0]), np.append(schedule.durations, schedule.durations[0]))
+    with pytest.raises(InputError, match=f"^axis x = 9: has more moves per cycle than {MAX_AXIS_MOVES}$"):
+        machine_system(extra, longer, fmus)
 
 
 def test_run_command_cosimulates_a_machine_cycle(fmus: Path, tmp_path: Path) -> None:

@@ -5,7 +5,8 @@ Gauss-Seidel, in this order each step: the planners, the plants (each on the bus
 the step before, held), the bus (on the plants' DC-link powers of this step, so each step's
 energy enters the bus in the same step), the meters.  The co-simulated grid and chopper
 energies are compared with the bus closed form over the same cycles from an empty capacitor
-(:func:`servo_energy.bus_cycle.bus_cycle`), and the machine's energy balance is checked::
+(:func:`servo_energy.bus_cycle.bus_cycle`), and the machine's energy balance is checked at every
+step::
 
     grid = supply loss + chopper + sum_k dc link_k + d(C V^2 / 2)
     dc link_k = inverter loss_k + int u i_k - brake generation_k
@@ -32,6 +33,7 @@ __all__ = ["MachineRun", "machine_system", "run_machine"]
 REFERENCES = ("q_ref", "v_ref", "a_ref")
 AXIS_TRACED = (
     "q",
+    "dc_bus_voltage",
     "motor_current",
     "motor_power",
     "dc_link_power",
@@ -155,16 +157,14 @@ class MachineRun:
 
     @property
     def balance_residual(self) -> float:
-        """``grid - supply - chopper - sum dc link - d(C V^2 / 2)`` at the end, relative to the
-        grid energy."""
+        """The largest ``|grid - supply - chopper - sum dc link - d(C V^2 / 2)|`` over the run (each
+        energy from the start to the step), relative to the grid energy at the end."""
         t = self.trace
-        links = sum(float(t[f"{a.name}_plant.energy_dc_link"][-1]) for a in self.cycle.machine.axes)
-        capacitor = float(t["bus.energy_capacitor"][-1] - t["bus.energy_capacitor"][0])
-        grid = float(t["bus.energy_grid"][-1])
-        residual = (
-            grid - float(t["bus.energy_supply"][-1]) - float(t["bus.energy_chopper"][-1]) - links - capacitor
-        )
-        return residual / abs(grid) if grid else residual
+        links = sum(t[f"{a.name}_plant.energy_dc_link"] for a in self.cycle.machine.axes)
+        capacitor = t["bus.energy_capacitor"] - t["bus.energy_capacitor"][0]
+        residual = t["bus.energy_grid"] - t["bus.energy_supply"] - t["bus.energy_chopper"] - links - capacitor
+        worst, grid = float(np.max(np.abs(residual))), float(t["bus.energy_grid"][-1])
+        return worst / abs(grid) if grid else worst
 
     @property
     def plant_residual(self) -> float:
