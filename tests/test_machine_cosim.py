@@ -14,13 +14,14 @@ import pytest
 
 from fmu_host import Loaded
 from machine_cases import CYCLE, one_axis_cycle, random_cycle
+from servo_energy.cosim import Trace
 from servo_energy.drive.bus_system import BusSystem
 from servo_energy.drive.drivetrain import Drivetrain, DrivetrainParameters
 from servo_energy.drive.parameters import record_values
 from servo_energy.errors import InputError
 from servo_energy.fmi.enumerations import SUPPLY, TRANSMISSION_KIND
 from servo_energy.fmi.interfaces import BUS_PORTS, DC_BUS, MAX_AXIS_MOVES, PLANT
-from servo_energy.machine_cosim import machine_system, run_machine
+from servo_energy.machine_cosim import MachineRun, machine_system, run_machine
 from servo_energy.machine_cycle import Schedule, load_machine_cycle
 from servo_energy.plant_record import load_plant
 from test_rerun import read
@@ -201,7 +202,30 @@ def test_random_machine_cycles_cosimulated(fmus: Path, seed: int, capacitance: f
         seen = trace[f"{name}_plant.dc_bus_voltage"][1:]
         np.testing.assert_array_equal(seen, trace["bus.dc_link_voltage"][:-1], err_msg=name)
     assert run.grid == pytest.approx(float(trace["bus.energy_grid"][-1]) / cycles, rel=1e-9)
+    for name in ("grid", "chopper"):
+        cosim, closed = record[f"cosim_{name}_J"], record[f"closed_form_{name}_J"]
+        expected = pytest.approx(100.0 * (cosim / closed - 1.0), abs=1e-9) if closed else None
+        assert record[f"{name}_deviation_percent"] == expected, name
     assert run.chopper == pytest.approx(float(trace["bus.energy_chopper"][-1]) / cycles, rel=1e-9, abs=1e-12)
+
+
+def test_the_residuals_report_a_known_imbalance_as_itself(fmus: Path) -> None:
+    """A chopper that books ``d`` more from the middle of the run on puts the machine's balance
+    ``d`` off from there (reported as ``d / grid``); a plant whose own residual reads ``d`` at one
+    step reports ``d / |its DC-link energy|`` (each ``1e-3`` of its scale, beside residuals of 1e-9)."""
+    cycle, schedule = random_cycle(13, 5.5e-4)
+    run = run_machine(cycle, schedule, fmus)
+    signals = dict(run.trace.signals)
+    grid = float(signals["bus.energy_grid"][-1])
+    chopper = signals["bus.energy_chopper"].copy()
+    chopper[len(chopper) // 2 :] += 1e-3 * grid
+    y = f"{cycle.machine.axes[1].name}_plant"
+    residual = signals[f"{y}.energy_balance_residual"].copy()
+    residual[len(residual) // 3] += 1e-3 * abs(float(signals[f"{y}.energy_dc_link"][-1]))
+    signals |= {"bus.energy_chopper": chopper, f"{y}.energy_balance_residual": residual}
+    booked = MachineRun(cycle, schedule, Trace(run.trace.time, signals), run.closed)
+    assert booked.balance_residual == pytest.approx(1e-3, abs=2e-9)
+    assert booked.plant_residual == pytest.approx(1e-3, abs=2e-9)
 
 
 def test_an_axis_takes_as_many_moves_as_its_planner_and_no_more(fmus: Path) -> None:

@@ -216,7 +216,7 @@ def test_the_machine_runs_table_shows_each_plan_under_its_column(capsys: pytest.
             "grid_deviation_percent": -0.25 + k + 0.0004,
             "cosim_chopper_J": 60.0 + k + 0.033,
             "closed_form_chopper_J": 61.0 + k + 0.044,
-            "chopper_deviation_percent": 0.5 - k + 0.0006,
+            "chopper_deviation_percent": 0.5 - k + 0.0006 if k else None,  # None: no chopper energy
             "balance_residual": 3e-12 * (k + 1),
             "cycles": 4,
         }
@@ -241,7 +241,10 @@ def test_the_machine_runs_table_shows_each_plan_under_its_column(capsys: pytest.
             ("chopper_deviation_percent", 5e-4),
         )
         for cell, (field, tolerance) in zip(cells, fields, strict=True):
-            assert float(cell) == pytest.approx(run[field], rel=0, abs=tolerance), field
+            if run[field] is None:
+                assert cell == "n/a", field
+            else:
+                assert float(cell) == pytest.approx(run[field], rel=0, abs=tolerance), field
         assert balance.split() == [
             "energy",
             "balance",

@@ -177,11 +177,13 @@ class MachineRun:
         return worst
 
     def record(self) -> dict[str, Any]:
-        """JSON-ready: co-simulated and closed-form energies per cycle, their deviations, balances."""
+        """JSON-ready: co-simulated and closed-form energies per cycle, their deviations (%, null
+        where the closed form is 0), balances."""
         closed = self.closed
 
-        def deviation(cosim: float, exact: float) -> float:
-            return 100.0 * (cosim - exact) / exact if exact else 0.0
+        def deviation(cosim: float, exact: float) -> float | None:
+            """``100 (cosim - exact) / exact``, %; None where the closed form is 0 (none defined)."""
+            return 100.0 * (cosim - exact) / exact if exact else None
 
         axes = {
             a.name: {

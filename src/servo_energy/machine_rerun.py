@@ -17,6 +17,7 @@ import rerun.blueprint as rrb
 
 from .machine_cosim import MachineRun
 from .rerun_log import load_blueprint
+from .schedule_output import percent
 
 __all__ = ["AXIS_SIGNALS", "BUS_SIGNALS", "log_machine_run", "machine_blueprint"]
 
@@ -39,11 +40,12 @@ BUS_SIGNALS: tuple[tuple[str, str, tuple[int, int, int]], ...] = (
 def log_machine_run(recording: rr.RecordingStream, plan: str, run: MachineRun) -> None:
     """One co-simulated plan: its facts once, then every axis's and the bus's signals in bulk."""
     record = run.record()
+    grid, chopper = (percent(record[f"{name}_deviation_percent"], "+.3f") for name in ("grid", "chopper"))
     facts = (
         f"{run.cycle.name} on {run.cycle.machine.name}, {plan}, {run.cycle.cycles} cycles of "
         f"{run.cycle.period:g} s\n\ngrid {record['cosim_grid_J']:.2f} J per cycle co-simulated, "
-        f"{record['closed_form_grid_J']:.2f} J closed form ({record['grid_deviation_percent']:+.3f} %); "
-        f"chopper {record['cosim_chopper_J']:.2f} J ({record['chopper_deviation_percent']:+.3f} %)"
+        f"{record['closed_form_grid_J']:.2f} J closed form ({grid} %); "
+        f"chopper {record['cosim_chopper_J']:.2f} J ({chopper} %)"
     )
     recording.log(f"/{plan}/info", rr.TextDocument(facts, media_type="text/markdown"), static=True)
     time = rr.TimeColumn("sim_time", duration=run.trace.time)

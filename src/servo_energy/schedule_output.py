@@ -129,6 +129,11 @@ def print_schedule(record: dict[str, Any]) -> None:
         print("  " + ", ".join(f"{k} {v:.4g}" for k, v in row.items()))
 
 
+def percent(deviation: float | None, spec: str = ".3f") -> str:
+    """A deviation (%) formatted by ``spec``; ``n/a`` where none is defined (None: a closed form of 0)."""
+    return "n/a" if deviation is None else format(deviation, spec)
+
+
 def print_machine_runs(record: dict[str, Any]) -> None:
     """A human table of a co-simulated machine cycle: per plan, co-simulation beside the closed form."""
     print(f"{record['cycle']}  on  {record['machine']}  (J per cycle, mean over the co-simulated cycles)")
@@ -137,8 +142,8 @@ def print_machine_runs(record: dict[str, Any]) -> None:
     )
     for plan, run in record["runs"].items():
         grid = f"{run['cosim_grid_J']:>10.2f}{run['closed_form_grid_J']:>13.2f}"
-        grid += f"{run['grid_deviation_percent']:>9.3f}"
+        grid += f"{percent(run['grid_deviation_percent']):>9}"
         chopper = f"{run['cosim_chopper_J']:>10.2f}{run['closed_form_chopper_J']:>13.2f}"
-        print(f"{plan:<12}{grid}{chopper}{run['chopper_deviation_percent']:>9.3f}")
+        print(f"{plan:<12}{grid}{chopper}{percent(run['chopper_deviation_percent']):>9}")
         residual = run["balance_residual"]
         print(f"{'':<12}energy balance residual {residual:.2g} (relative), {run['cycles']} cycles")
