@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import atexit
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+import servo_energy.cosim as cosim
 from conftest import ROOT
 from servo_energy.scenario import load_scenario
-from servo_energy.sweep import run_point, run_scenario
+from servo_energy.sweep import run_point, run_scenario, system
 
 SCENARIOS = ROOT / "scenarios"
 TABLE_2 = [
@@ -66,3 +69,41 @@ def test_bench_brake_energy_flows_through_the_shared_bus(fmus: Path) -> None:
     assert np.max(fast.trace["plant.dc_bus_voltage"]) == pytest.approx(600.0, abs=1e-9)
     assert slow.energy_chopper == 0.0  # T = 8 s: the capacitor holds it
     assert np.max(slow.trace["plant.dc_bus_voltage"]) < 600.0
+
+
+def test_forked_processes_cosimulate_side_by_side(fmus: Path) -> None:
+    """Two children forked from this process (as a fork-based process pool makes them) run a point
+    at once: each unzips the FMUs into a folder of its own (into a shared one, each overwrote a
+    library the other had mapped: SIGBUS), gets this process's result bit for bit, and its exit
+    removes its own folder, not the one it inherited."""
+    scenario = load_scenario(SCENARIOS / "cartesian_trapezoidal_test_T.toml").with_round_trips(1)
+    master, stop = system(scenario, scenario.points()[7], fmus)
+    plant = master.components[1].fmu
+    children = []
+    for _ in range(2):
+        read, write = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # the child: never returns into pytest
+            status = 1
+            try:
+                os.close(read)
+                energy = master.run(stop)["plant.energy_electrical"][-1]
+                folder = cosim._extracted(plant)
+                atexit._run_exitfuncs()  # the handlers of a normal exit, its parent's among them
+                os.write(write, f"{energy.hex()} {folder}".encode())
+                status = 0
+            finally:
+                os._exit(status)
+        os.close(write)
+        children.append((pid, read))
+    reports = []
+    for pid, read in children:
+        with os.fdopen(read) as pipe:
+            reports.append(pipe.read().split(" ", 1))
+        assert os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1]) == 0
+    expected = master.run(stop)["plant.energy_electrical"][-1]
+    ours = cosim._extracted(plant)
+    assert ours.is_dir()  # the children's exits left this process's FMUs
+    folders = {Path(folder) for _, folder in reports}
+    assert len(folders) == 2 and ours not in folders and not any(f.exists() for f in folders)
+    assert [float.fromhex(energy) for energy, _ in reports] == [expected, expected]

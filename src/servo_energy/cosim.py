@@ -4,7 +4,8 @@ Like ``fmpy/ssp/simulation.py``: instantiate, set parameters, initialise, then
 per step set inputs, step each FMU in order, copy connections, record.  Names
 are resolved to value references once; time is ``t0 + n h``.
 
-Each FMU file is extracted once per process and its library is never unloaded:
+Each FMU file is extracted once per process, into that process's own folder (a forked child
+gets one of its own), and its library is never unloaded:
 pythonfmu's binary finalises its Python state when unloaded, which corrupts a
 Python host's heap (PythonFMU issue #228; fmpy's advice in FMPy #147 is not to
 free the library).  Instances are freed after every run.
@@ -15,6 +16,7 @@ from __future__ import annotations
 import atexit
 import contextlib
 import math
+import os
 import shutil
 import tempfile
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -88,16 +90,34 @@ class FMU2ResidentSlave(FMU2Slave):  # type: ignore[misc]
         pass
 
 
-_EXTRACTED: dict[tuple[str, int], Path] = {}
-_WORKDIR = Path(tempfile.mkdtemp(prefix="servo_energy_fmus_"))
-atexit.register(shutil.rmtree, _WORKDIR, ignore_errors=True)
+_EXTRACTED: dict[tuple[int, str, int], Path] = {}
+_WORKDIRS: dict[int, Path] = {}
+
+
+def _workdir() -> Path:
+    """This process's folder of extracted FMUs, made on first use and removed when it exits.
+
+    One per process id: a forked child that unzipped into the folder it inherited would write
+    over a library its parent or a sibling has mapped there (they die of SIGBUS), and removing
+    the folder at its exit would take the parent's FMUs with it."""
+    pid = os.getpid()
+    if pid not in _WORKDIRS:
+        _WORKDIRS[pid] = Path(tempfile.mkdtemp(prefix="servo_energy_fmus_"))
+        atexit.register(_remove_workdir, pid)
+    return _WORKDIRS[pid]
+
+
+def _remove_workdir(pid: int) -> None:
+    """Remove process ``pid``'s folder, only in that process (a forked child inherits the call)."""
+    if os.getpid() == pid:
+        shutil.rmtree(_WORKDIRS[pid], ignore_errors=True)
 
 
 def _extracted(fmu: Path) -> Path:
     """``fmu`` unzipped once per process (a rebuilt file is extracted again)."""
-    key = (str(fmu.resolve()), fmu.stat().st_mtime_ns)
+    key = (os.getpid(), str(fmu.resolve()), fmu.stat().st_mtime_ns)
     if key not in _EXTRACTED:
-        target = _WORKDIR / f"{len(_EXTRACTED):03d}_{fmu.stem}"
+        target = _workdir() / f"{len(_EXTRACTED):03d}_{fmu.stem}"
         _EXTRACTED[key] = Path(extract(str(fmu), unzipdir=str(target)))
     return _EXTRACTED[key]
 
