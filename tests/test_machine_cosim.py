@@ -212,20 +212,24 @@ def test_random_machine_cycles_cosimulated(fmus: Path, seed: int, capacitance: f
 def test_the_residuals_report_a_known_imbalance_as_itself(fmus: Path) -> None:
     """A chopper that books ``d`` more from the middle of the run on puts the machine's balance
     ``d`` off from there (reported as ``d / grid``); a plant whose own residual reads ``d`` at one
-    step reports ``d / |its DC-link energy|`` (each ``1e-3`` of its scale, beside residuals of 1e-9)."""
+    step reports ``d / |its DC-link energy|``: each ``1e-3`` of its scale, to 1e-11 (the runs' own
+    residuals are below 1e-12). The plant is Z's, whose DC-link energy still changes in the last
+    step."""
     cycle, schedule = random_cycle(13, 5.5e-4)
     run = run_machine(cycle, schedule, fmus)
     signals = dict(run.trace.signals)
     grid = float(signals["bus.energy_grid"][-1])
     chopper = signals["bus.energy_chopper"].copy()
     chopper[len(chopper) // 2 :] += 1e-3 * grid
-    y = f"{cycle.machine.axes[1].name}_plant"
-    residual = signals[f"{y}.energy_balance_residual"].copy()
-    residual[len(residual) // 3] += 1e-3 * abs(float(signals[f"{y}.energy_dc_link"][-1]))
-    signals |= {"bus.energy_chopper": chopper, f"{y}.energy_balance_residual": residual}
+    z = f"{cycle.machine.axes[2].name}_plant"
+    link = signals[f"{z}.energy_dc_link"]
+    assert link[-1] != link[-2]
+    residual = signals[f"{z}.energy_balance_residual"].copy()
+    residual[len(residual) // 3] += 1e-3 * abs(float(link[-1]))
+    signals |= {"bus.energy_chopper": chopper, f"{z}.energy_balance_residual": residual}
     booked = MachineRun(cycle, schedule, Trace(run.trace.time, signals), run.closed)
-    assert booked.balance_residual == pytest.approx(1e-3, abs=2e-9)
-    assert booked.plant_residual == pytest.approx(1e-3, abs=2e-9)
+    assert booked.balance_residual == pytest.approx(1e-3, abs=1e-11)
+    assert booked.plant_residual == pytest.approx(1e-3, abs=1e-11)
 
 
 def test_an_axis_takes_as_many_moves_as_its_planner_and_no_more(fmus: Path) -> None:
