@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import atexit
+import gc
+import math
 import os
 from pathlib import Path
 
@@ -11,6 +13,9 @@ import pytest
 
 import servo_energy.cosim as cosim
 from conftest import ROOT
+from servo_energy.cosim import Component, Master
+from servo_energy.errors import FmuError
+from servo_energy.fmi.build import fmu_paths
 from servo_energy.scenario import load_scenario
 from servo_energy.sweep import run_point, run_scenario, system
 
@@ -107,3 +112,49 @@ def test_forked_processes_cosimulate_side_by_side(fmus: Path) -> None:
     folders = {Path(folder) for _, folder in reports}
     assert len(folders) == 2 and ours not in folders and not any(f.exists() for f in folders)
     assert [float.fromhex(energy) for energy, _ in reports] == [expected, expected]
+
+
+def test_a_refused_parameter_names_the_component_the_call_and_the_fmus_message(fmus: Path) -> None:
+    """The compiled plant refuses ``dc_bus.external = 2`` with fmi2Error: the master's error says
+    which component, which call and which status, with the message the FMU logged."""
+    plant = fmu_paths(fmus, "belt")["ServoPlant"]
+    master = Master([Component("plant", plant, {"dc_bus.external": 2.0})], [], record=[("plant", "q")])
+    expected = r"^plant: fmi2SetReal returned fmi2Error: dc_bus\.external = 2 1: must be <= 1$"
+    with pytest.raises(FmuError, match=expected):
+        master.run(0.01)
+
+
+def test_a_run_frees_every_instance_it_made(fmus: Path) -> None:
+    """pythonfmu's slaves are objects of this interpreter: after each run none of the meter's is
+    left alive (fmi2FreeInstance called for every instance that did not fail fatally). Each run
+    of 11 steps records 12 samples at ``n h`` (an odd count of steps, as no other test runs)."""
+    meter = fmu_paths(fmus, "belt")["EnergyMeter"]
+    master = Master([Component("meter", meter)], [], record=[("meter", "grid_energy")])
+
+    def live() -> int:
+        gc.collect()
+        return sum(type(o).__name__ == "EnergyMeter" for o in gc.get_objects())
+
+    before = live()
+    for _ in range(2):
+        trace = master.run(0.011)
+        np.testing.assert_allclose(trace.time, np.arange(12) * 1e-3, rtol=0.0, atol=1e-15)
+        assert len(trace["meter.grid_energy"]) == 12
+        assert live() == before
+
+
+@pytest.mark.parametrize("step", [0.0, -1e-3, math.inf, math.nan])
+def test_a_master_refuses_a_step_that_is_not_a_positive_number(step: float) -> None:
+    with pytest.raises(ValueError, match=r"^step = .*: must be > 0 s$"):
+        Master([], [], step=step)
+
+
+@pytest.mark.parametrize(
+    ("status", "name"), [(2, "fmi2Discard"), (3, "fmi2Error"), (4, "fmi2Fatal"), (5, "5")]
+)
+def test_a_failed_call_names_its_status(fmus: Path, status: int, name: str) -> None:
+    """Discard, Error and Fatal by their FMI names (no FMU of ours returns Discard or Fatal to a
+    master that steps it right); a status outside FMI 2.0 by its number."""
+    instance = cosim._Instance(Component("meter", fmu_paths(fmus, "belt")["EnergyMeter"]))
+    message = str(instance.failure("fmi2DoStep", status))
+    assert message == f"meter: fmi2DoStep returned {name}: no message logged"
