@@ -119,7 +119,7 @@ def test_a_refused_parameter_names_the_component_the_call_and_the_fmus_message(f
     which component, which call and which status, with the message the FMU logged."""
     plant = fmu_paths(fmus, "belt")["ServoPlant"]
     master = Master([Component("plant", plant, {"dc_bus.external": 2.0})], [], record=[("plant", "q")])
-    expected = r"^plant: fmi2SetReal returned fmi2Error: dc_bus\.external = 2 1: must be <= 1$"
+    expected = r"^plant: fmi2SetReal returned fmi2Error: dc_bus\.external = 2: must be <= 1$"
     with pytest.raises(FmuError, match=expected):
         master.run(0.01)
 

@@ -223,17 +223,17 @@ CARTESIAN = {
     ("values", "needle"),
     [
         ({"motor.inertia": -1.0}, "motor.inertia = -1 kg.m2: must be > 0"),
-        ({"drive.inverter_efficiency": 1.5}, "drive.inverter_efficiency = 1.5 1: must be <= 1"),
+        ({"drive.inverter_efficiency": 1.5}, "drive.inverter_efficiency = 1.5: must be <= 1"),
         ({"load.incline": float("nan")}, "load.incline = nan rad: must be finite"),
         ({"transmission.kind": 2}, "transmission.kind = 2 (gear): this FMU declares units for a linear"),
         ({"transmission.kind": 7}, "kind = 7: must be 1 (belt), 2 (gear), 3 (screw) or 4 (rack)"),
         ({"dc_bus.chopper_on": 500.0}, "dc_bus.chopper_on = 500 V: must be above dc_bus.supply_voltage"),
         ({"load.incline": 2.0}, "load.incline = 2 rad: must be <= 1.5707963"),
-        ({"transmission.efficiency": 1.5}, "transmission.efficiency = 1.5 1: must be <= 1"),
+        ({"transmission.efficiency": 1.5}, "transmission.efficiency = 1.5: must be <= 1"),
         ({"drive.substep": 1e-2}, "drive.current_bandwidth = 3000 rad/s: too high for drive.substep"),
         ({"load.inertia": 0.5}, "load.inertia = 0.5 kg.m2: not used with a linear axis"),
         ({"motor.resistance": 0.0}, "motor.resistance = 0 Ohm: must be > 0"),
-        ({"dc_bus.external": 0.5}, "dc_bus.external = 0.5 1: must be 0 (the plant's own bus) or 1"),
+        ({"dc_bus.external": 0.5}, "dc_bus.external = 0.5: must be 0 (the plant's own bus) or 1"),
     ],
 )
 def test_invalid_parameters_return_fmi2error_with_a_logged_reason(

@@ -5,9 +5,9 @@
 
 #include "variables.h"
 
-static int refuse(char *message, size_t size, const char *name, double value, const char *unit,
+static int refuse(char *message, size_t size, const char *name, double value, const char *unit_suffix,
                   const char *reason) {
-    snprintf(message, size, "%s = %.16g %s: %s", name, value, unit, reason);
+    snprintf(message, size, "%s = %.16g%s: %s", name, value, unit_suffix, reason);
     return 1;
 }
 
@@ -21,21 +21,21 @@ int drivetrain_compose(Drivetrain *dt, const double *p, TransmissionKind kind, c
     double load = linear ? p[P_LOAD_MASS] : p[P_LOAD_INERTIA];
     double current_limit;
     if (linear && p[P_LOAD_INERTIA] != 0.0)
-        return refuse(message, size, "load.inertia", p[P_LOAD_INERTIA], "kg.m2", "not used with a linear axis: set load.mass");
+        return refuse(message, size, "load.inertia", p[P_LOAD_INERTIA], " kg.m2", "not used with a linear axis: set load.mass");
     if (!linear && p[P_LOAD_MASS] != 0.0)
-        return refuse(message, size, "load.mass", p[P_LOAD_MASS], "kg", "not used with a gear: set load.inertia");
+        return refuse(message, size, "load.mass", p[P_LOAD_MASS], " kg", "not used with a gear: set load.inertia");
     if (!linear && p[P_LOAD_INCLINE] != 0.0)
-        return refuse(message, size, "load.incline", p[P_LOAD_INCLINE], "rad", "linear axes only (belt, screw, rack)");
+        return refuse(message, size, "load.incline", p[P_LOAD_INCLINE], " rad", "linear axes only (belt, screw, rack)");
     if (linear && p[P_LOAD_UNBALANCE] != 0.0)
-        return refuse(message, size, "load.unbalance", p[P_LOAD_UNBALANCE], "kg.m", "a gear only (a rotary load)");
+        return refuse(message, size, "load.unbalance", p[P_LOAD_UNBALANCE], " kg.m", "a gear only (a rotary load)");
     if (linear && p[P_LOAD_UNBALANCE_ANGLE] != 0.0)
-        return refuse(message, size, "load.unbalance_angle", p[P_LOAD_UNBALANCE_ANGLE], "rad",
+        return refuse(message, size, "load.unbalance_angle", p[P_LOAD_UNBALANCE_ANGLE], " rad",
                       "a gear only (a rotary load)");
     if (p[P_DC_BUS_EXTERNAL] != 0.0 && p[P_DC_BUS_EXTERNAL] != 1.0)
-        return refuse(message, size, "dc_bus.external", p[P_DC_BUS_EXTERNAL], "1",
+        return refuse(message, size, "dc_bus.external", p[P_DC_BUS_EXTERNAL], "",
                       "must be 0 (the plant's own bus) or 1 (an external DC link)");
     if (!(p[P_DC_BUS_SUPPLY_VOLTAGE] < p[P_DC_BUS_CHOPPER_ON]))
-        return refuse(message, size, "dc_bus.chopper_on", p[P_DC_BUS_CHOPPER_ON], "V",
+        return refuse(message, size, "dc_bus.chopper_on", p[P_DC_BUS_CHOPPER_ON], " V",
                       "must be above dc_bus.supply_voltage");
     dt->ratio = ratio;
     dt->substep = p[P_DRIVE_SUBSTEP];
@@ -78,12 +78,12 @@ int drivetrain_compose(Drivetrain *dt, const double *p, TransmissionKind kind, c
         char reason[160];
         snprintf(reason, sizeof reason, "too high for drive.substep = %.16g s (need bandwidth x substep <= 1)",
                  dt->substep);
-        return refuse(message, size, "drive.current_bandwidth", dt->drive.current_bandwidth, "rad/s", reason);
+        return refuse(message, size, "drive.current_bandwidth", dt->drive.current_bandwidth, " rad/s", reason);
     }
     if (dt->winding.resistance / dt->winding.inductance * dt->substep > 1.0) {
         char reason[160];
         snprintf(reason, sizeof reason, "electrical time constant L/R below drive.substep = %.16g s", dt->substep);
-        return refuse(message, size, "motor.inductance", dt->winding.inductance, "H", reason);
+        return refuse(message, size, "motor.inductance", dt->winding.inductance, " H", reason);
     }
     {
         DrivetrainState rest = {0};

@@ -178,7 +178,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     if (data->mode != MODE_INITIALIZATION) return misuse(instance, "fmi2ExitInitializationMode");
     for (k = 0; k < N_REALS; k++) {
         if (REALS[k].role != ROLE_OUTPUT && real_refused((fmi2ValueReference)k, data->reals[k], reason, sizeof reason))
-            return refuse(instance, "%s = %.16g %s: %s", REALS[k].name, data->reals[k], REALS[k].unit, reason);
+            return refuse(instance, "%s = %.16g%s: %s", REALS[k].name, data->reals[k], REALS[k].unit_suffix, reason);
     }
     if (model_start(&data->model, data->reals, data->integers, message, sizeof message))
         return refuse(instance, "%s", message);
@@ -234,10 +234,10 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
         const RealVariable *v = &REALS[vr[k]];
         if (v->role == ROLE_OUTPUT) return refuse(instance, "%s is an output: it cannot be set", v->name);
         if (v->role == ROLE_PARAMETER && data->mode == MODE_STEP_COMPLETE)
-            return refuse(instance, "%s = %.16g %s: a fixed parameter, set before fmi2ExitInitializationMode", v->name,
-                          value[k], v->unit);
+            return refuse(instance, "%s = %.16g%s: a fixed parameter, set before fmi2ExitInitializationMode", v->name,
+                          value[k], v->unit_suffix);
         if (real_refused(vr[k], value[k], reason, sizeof reason))
-            return refuse(instance, "%s = %.16g %s: %s", v->name, value[k], v->unit, reason);
+            return refuse(instance, "%s = %.16g%s: %s", v->name, value[k], v->unit_suffix, reason);
     }
     for (k = 0; k < nvr; k++) data->reals[vr[k]] = value[k];
     return fmi2OK;
@@ -310,8 +310,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     model_step(&data->model, communicationStepSize, data->reals);
     for (k = 0; k < N_REALS; k++) {
         if (!isfinite(data->reals[k]))
-            return refuse(instance, "%s = %g %s at t = %.16g s: the " MODEL_NAME " diverged (check its parameters)",
-                          REALS[k].name, data->reals[k], REALS[k].unit, currentCommunicationPoint + communicationStepSize);
+            return refuse(instance, "%s = %g%s at t = %.16g s: the " MODEL_NAME " diverged (check its parameters)",
+                          REALS[k].name, data->reals[k], REALS[k].unit_suffix, currentCommunicationPoint + communicationStepSize);
     }
     data->time = currentCommunicationPoint + communicationStepSize;
     return fmi2OK;

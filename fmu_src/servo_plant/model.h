@@ -23,7 +23,7 @@ typedef struct {
     Bound bound;
     double maximum;
     double minimum;
-    const char *unit;
+    const char *unit_suffix; /* written after a number: " V", "" for a dimensionless unit */
 } RealVariable;
 
 typedef struct {

@@ -133,7 +133,8 @@ def variables_header(model: CompiledModel, kind: str | None, guid: str) -> str:
         minimum = var.minimum if var.minimum is not None and bounds.get(var.name) == "any" else -math.inf
         role = f"ROLE_{var.causality.upper()}"
         limits = f"{_c_number(maximum)}, {_c_number(minimum)}"
-        rows.append(f'    {{"{var.name}", {_c_number(start)}, {role}, {bound}, {limits}, "{unit}"}}')
+        suffix = "" if unit == "1" else f" {unit}"
+        rows.append(f'    {{"{var.name}", {_c_number(start)}, {role}, {bound}, {limits}, "{suffix}"}}')
     integer_enums = [f"    I_{v.name.upper().replace('.', '_')} = {k}," for k, v in enumerate(integers)]
     integer_rows = [_integer_row(v) for v in integers] or ['    {"", 0, 0, 0, ""}']
     kind_lines = (
