@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmpy.fmi2 import fmi2Real, fmi2ValueReference
 
 import servo_energy.cosim as cosim
 from conftest import ROOT
@@ -158,3 +159,80 @@ def test_a_failed_call_names_its_status(fmus: Path, status: int, name: str) -> N
     instance = cosim._Instance(Component("meter", fmu_paths(fmus, "belt")["EnergyMeter"]))
     message = str(instance.failure("fmi2DoStep", status))
     assert message == f"meter: fmi2DoStep returned {name}: no message logged"
+
+
+def _get_unknown_real(instance: cosim._Instance, through: str) -> None:
+    """``fmi2GetReal`` of value reference 9999 (no variable has it): ``through`` fmpy's wrapper
+    (in :meth:`reporting`, as the master sets up) or the raw call (as the master steps)."""
+    if through == "wrapper":
+        with instance.reporting():
+            instance.slave.getReal([9999])
+    else:
+        vr, value = (fmi2ValueReference * 1)(9999), (fmi2Real * 1)()
+        instance.call("fmi2GetReal")(vr, 1, value)
+
+
+@pytest.mark.parametrize("through", ["wrapper", "raw"])
+def test_only_a_fatal_call_marks_its_instance_as_never_to_be_called_again(fmus: Path, through: str) -> None:
+    """An unknown value reference: pythonfmu's meter raises inside (fmi2Fatal, nothing logged) and
+    is marked fatal (it is never freed); the compiled plant answers fmi2Error with its reason and
+    is not (it is freed as usual)."""
+    paths = fmu_paths(fmus, "belt")
+    meter, plant = (cosim._Instance(Component(name, paths[name])) for name in ("EnergyMeter", "ServoPlant"))
+    for instance in (meter, plant):
+        instance.instantiate()
+    with pytest.raises(FmuError, match=r"^EnergyMeter: fmi2GetReal returned fmi2Fatal: no message logged$"):
+        _get_unknown_real(meter, through)
+    expected = (
+        r"^ServoPlant: fmi2GetReal returned fmi2Error: fmi2GetReal: value reference 9999 does not exist$"
+    )
+    with pytest.raises(FmuError, match=expected):
+        _get_unknown_real(plant, through)
+    assert (meter.fatal, plant.fatal) == (True, False)
+    plant.slave.freeInstance()
+
+
+def test_a_failed_call_reports_the_last_error_the_fmu_logged(fmus: Path) -> None:
+    """The plant refuses a parameter, then a step in its error state: the step's error names the
+    state, not the parameter refused before it."""
+    plant = cosim._Instance(Component("plant", fmu_paths(fmus, "belt")["ServoPlant"]))
+    plant.instantiate()
+    vr, value = (fmi2ValueReference * 1)(plant.reference("dc_bus.external")), (fmi2Real * 1)(2.0)
+    with pytest.raises(FmuError, match=r"dc_bus\.external = 2: must be <= 1$"):
+        plant.call("fmi2SetReal")(vr, 1, value)
+    with pytest.raises(
+        FmuError, match=r"^plant: fmi2DoStep returned fmi2Error: fmi2DoStep: not allowed in state"
+    ):
+        plant.call("fmi2DoStep")(0.0, 1e-3, 1)
+    assert len(plant.errors) == 2
+    plant.slave.freeInstance()
+
+
+def test_warnings_and_information_are_not_the_message_of_a_failed_call(fmus: Path) -> None:
+    """The logger keeps what an FMU logs above fmi2Warning (status 1) and only that."""
+    meter = cosim._Instance(Component("meter", fmu_paths(fmus, "belt")["EnergyMeter"]))
+    meter._keep_error(0, "logAll", "information")
+    meter._keep_error(1, "logStatusWarning", "a warning")
+    assert str(meter.failure("fmi2DoStep", 3)) == "meter: fmi2DoStep returned fmi2Error: no message logged"
+    meter._keep_error(3, "logStatusError", "an error")
+    assert str(meter.failure("fmi2DoStep", 3)) == "meter: fmi2DoStep returned fmi2Error: an error"
+
+
+def test_an_unknown_variable_is_named_with_its_component(fmus: Path) -> None:
+    meter = cosim._Instance(Component("meter", fmu_paths(fmus, "belt")["EnergyMeter"]))
+    with pytest.raises(KeyError, match=r"meter has no variable 'plant\.q'"):
+        meter.reference("plant.q")
+
+
+def test_a_process_removes_its_own_extraction_folder_and_no_other(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """The exit call each process registers (and a forked child inherits) removes only the folder
+    of the process that runs it, whichever side of it the other's id lies."""
+    own = os.getpid()
+    folders = {pid: tmp_path / str(pid) for pid in (own - 1, own, own + 1)}
+    for pid, folder in folders.items():
+        folder.mkdir()
+        monkeypatch.setitem(cosim._WORKDIRS, pid, folder)
+        cosim._remove_workdir(pid)
+    assert [folder.exists() for folder in folders.values()] == [True, False, True]
