@@ -15,15 +15,22 @@ from servo_energy.schedule import place, shortest_durations
 CYCLE = Path(__file__).resolve().parents[1] / "scenarios" / "gantry_pick_place.toml"
 
 
-def random_cycle(seed: int, capacitance: float, supply: str = "rectifier") -> tuple[MachineCycle, Schedule]:
-    """The shipped gantry cycle on a bus of ``capacitance`` F, with random durations and offsets."""
+def random_cycle(
+    seed: int, capacitance: float, supply: str = "rectifier", supply_voltage: float | None = None
+) -> tuple[MachineCycle, Schedule]:
+    """The shipped gantry cycle on a bus of ``capacitance`` F (and ``supply_voltage`` V, if given),
+    with random durations and offsets."""
     rng = np.random.default_rng(seed)
     cycle = load_machine_cycle(CYCLE)
     bus = cycle.machine.bus
     machine = replace(
         cycle.machine,
         bus=MachineBus(
-            supply, replace(bus.bus, capacitance=capacitance), 0.95 if supply != "rectifier" else 1.0
+            supply,
+            replace(
+                bus.bus, capacitance=capacitance, supply_voltage=supply_voltage or bus.bus.supply_voltage
+            ),
+            0.95 if supply != "rectifier" else 1.0,
         ),
     )
     cycle = cycle.with_machine(machine)

@@ -6,6 +6,7 @@ import atexit
 import gc
 import math
 import os
+import types
 from pathlib import Path
 
 import numpy as np
@@ -236,3 +237,22 @@ def test_a_process_removes_its_own_extraction_folder_and_no_other(
         monkeypatch.setitem(cosim._WORKDIRS, pid, folder)
         cosim._remove_workdir(pid)
     assert [folder.exists() for folder in folders.values()] == [True, False, True]
+    cosim._remove_workdir(own)  # a folder already gone (a cleaned /tmp): the exit stays quiet
+
+
+def test_a_warning_is_not_a_failed_call(fmus: Path) -> None:
+    """The master stops on a status above fmi2Warning (1) only. No FMU of ours warns, so a
+    stand-in for the library's fmi2DoStep returns it."""
+    meter = cosim._Instance(Component("meter", fmu_paths(fmus, "belt")["EnergyMeter"]))
+    meter.slave.dll = types.SimpleNamespace(fmi2DoStep=lambda component, *args: 1)
+    assert meter.call("fmi2DoStep")(0.0, 1e-3, 1) == 1
+    assert meter.errors == [] and not meter.fatal
+
+
+def test_a_run_from_a_later_start_takes_its_own_steps(fmus: Path) -> None:
+    """From 2 s to 2.011 s: 11 steps of 1 ms, recorded at ``2 + n h`` (the count is of the span,
+    not of the stop time)."""
+    meter = fmu_paths(fmus, "belt")["EnergyMeter"]
+    trace = Master([Component("meter", meter)], [], record=[("meter", "grid_energy")]).run(2.011, 2.0)
+    np.testing.assert_allclose(trace.time, 2.0 + np.arange(12) * 1e-3, rtol=0.0, atol=1e-12)
+    assert len(trace["meter.grid_energy"]) == 12

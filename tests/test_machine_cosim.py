@@ -177,12 +177,17 @@ def test_the_shipped_gantry_cosimulated(fmus: Path) -> None:
     assert np.max(run.trace["bus.dc_link_voltage"]) <= 673.0 * (1 + 1e-9)
 
 
-@pytest.mark.parametrize(("seed", "capacitance"), [(11, 3e-4), (12, 1.5e-3), (13, 5.5e-4)])
-def test_random_machine_cycles_cosimulated(fmus: Path, seed: int, capacitance: float) -> None:
-    """Random durations, offsets and ramps (t1/T of each trapezoid in [0.2, 0.5]): the grid,
-    chopper and each axis's DC-link energy against the closed form (0.5 %), both balances, each
-    meter against its component's own integral, each plant on the shared bus's voltage."""
-    cycle, schedule = random_cycle(seed, capacitance)
+@pytest.mark.parametrize(
+    ("seed", "capacitance", "supply_voltage"), [(11, 3e-4, 520.0), (12, 1.5e-3, 540.0), (13, 5.5e-4, 600.0)]
+)
+def test_random_machine_cycles_cosimulated(
+    fmus: Path, seed: int, capacitance: float, supply_voltage: float
+) -> None:
+    """Random durations, offsets and ramps (t1/T of each trapezoid in [0.2, 0.5]), on buses of
+    520 to 600 V: the grid, chopper and each axis's DC-link energy against the closed form
+    (0.5 %), both balances, each meter against its component's own integral, each plant on the
+    shared bus's voltage (from its start: not the plant input's default 540 V)."""
+    cycle, schedule = random_cycle(seed, capacitance, supply_voltage=supply_voltage)
     ratios = iter(np.random.default_rng(seed).uniform(0.2, 0.5, len(cycle.moves)))
     cycle = replace(cycle, moves=tuple(replace(m, t1_ratio=float(next(ratios))) for m in cycle.moves))
     run = run_machine(cycle, schedule, fmus)
@@ -198,9 +203,11 @@ def test_random_machine_cycles_cosimulated(fmus: Path, seed: int, capacitance: f
         assert axis["cosim_dc_J"] == pytest.approx(axis["closed_form_dc_J"], rel=5e-3), name
         own = float(trace[f"{name}_plant.energy_dc_link"][-1]) / cycles
         assert axis["cosim_dc_J"] == pytest.approx(own, rel=1e-9), name
-        # Gauss-Seidel: each step a plant runs on the voltage the bus ended the step before with
-        seen = trace[f"{name}_plant.dc_bus_voltage"][1:]
-        np.testing.assert_array_equal(seen, trace["bus.dc_link_voltage"][:-1], err_msg=name)
+        # Gauss-Seidel: each plant starts on the bus's initial voltage (copied in before the
+        # initialisation ends), then each step runs on the voltage the bus ended the step before with
+        bus = trace["bus.dc_link_voltage"]
+        seen = trace[f"{name}_plant.dc_bus_voltage"]
+        np.testing.assert_array_equal(seen, np.concatenate((bus[:1], bus[:-1])), err_msg=name)
     assert run.grid == pytest.approx(float(trace["bus.energy_grid"][-1]) / cycles, rel=1e-9)
     for name in ("grid", "chopper"):
         cosim, closed = record[f"cosim_{name}_J"], record[f"closed_form_{name}_J"]

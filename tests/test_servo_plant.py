@@ -293,6 +293,43 @@ def test_calls_in_the_wrong_state_are_refused(fmus: Path) -> None:
     plant.close()
 
 
+def test_outputs_are_calculated_in_initialization_mode_from_what_is_set_so_far(fmus: Path) -> None:
+    """FMI 2.0 lets a master read outputs before an instance leaves initialization (a back edge
+    of a Gauss-Seidel master, an initial-value solver): the bus's voltage is the supply voltage
+    set, the plant's bus voltage the external link's, each as last set and as after the exit; a
+    refused parameter is refused there too, with its reason."""
+    bus = Loaded(fmus / "DcBus.fmu", "bus")
+    bus.slave.setupExperiment(startTime=0.0)
+    bus.slave.enterInitializationMode()
+    for voltage in (560.0, 580.0):
+        bus.set({"dc_bus.supply_voltage": voltage})
+        assert bus.get("dc_link_voltage", "energy_grid", "energy_capacitor") == [
+            voltage,
+            0.0,
+            0.5 * bus.get("dc_bus.capacitance")[0] * voltage**2,
+        ]
+    calculated = bus.get("dc_link_voltage", "energy_capacitor")
+    bus.slave.exitInitializationMode()
+    assert bus.get("dc_link_voltage", "energy_capacitor") == calculated
+    bus.close()
+    plant = Loaded(fmus / "belt" / "ServoPlant.fmu", "plant")
+    plant.slave.setupExperiment(startTime=0.0)
+    plant.slave.enterInitializationMode()
+    plant.set({**CARTESIAN, "dc_bus.external": 1.0, "dc_link_voltage": 600.0})
+    assert plant.get("dc_bus_voltage") == [600.0]
+    plant.slave.exitInitializationMode()
+    assert plant.get("dc_bus_voltage") == [600.0]
+    plant.close()
+    refused = Loaded(fmus / "belt" / "ServoPlant.fmu", "refused")
+    refused.slave.setupExperiment(startTime=0.0)
+    refused.slave.enterInitializationMode()
+    refused.set({**CARTESIAN, "dc_bus.chopper_on": 500.0})
+    with pytest.raises(FMICallException):
+        refused.get("dc_bus_voltage")
+    assert any("dc_bus.chopper_on = 500 V: must be above" in m for _, _, m in refused.log)
+    refused.slave.freeInstance()
+
+
 def test_diverging_parameters_are_refused_not_returned_as_nan(fmus: Path) -> None:
     plant = Loaded(fmus / "belt" / "ServoPlant.fmu", "unstable")
     # a DC bus of 1e300 V: its capacitor energy C V^2 / 2 overflows

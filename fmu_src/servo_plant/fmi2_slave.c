@@ -168,21 +168,25 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     return fmi2OK;
 }
 
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    Instance *instance = (Instance *)c;
-    ModelData *data;
+/* Check data's parameters and inputs and start its model (its outputs calculated); else refuse. */
+static fmi2Status start_model(Instance *instance, ModelData *data) {
     char reason[256], message[400];
     size_t k;
-    if (instance == NULL) return fmi2Error;
-    data = &instance->data;
-    if (data->mode != MODE_INITIALIZATION) return misuse(instance, "fmi2ExitInitializationMode");
     for (k = 0; k < N_REALS; k++) {
         if (REALS[k].role != ROLE_OUTPUT && real_refused((fmi2ValueReference)k, data->reals[k], reason, sizeof reason))
             return refuse(instance, "%s = %.16g%s: %s", REALS[k].name, data->reals[k], REALS[k].unit_suffix, reason);
     }
     if (model_start(&data->model, data->reals, data->integers, message, sizeof message))
         return refuse(instance, "%s", message);
-    data->mode = MODE_STEP_COMPLETE;
+    return fmi2OK;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    Instance *instance = (Instance *)c;
+    if (instance == NULL) return fmi2Error;
+    if (instance->data.mode != MODE_INITIALIZATION) return misuse(instance, "fmi2ExitInitializationMode");
+    if (start_model(instance, &instance->data) != fmi2OK) return fmi2Error;
+    instance->data.mode = MODE_STEP_COMPLETE;
     return fmi2OK;
 }
 
@@ -217,6 +221,14 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     size_t k;
     if (instance == NULL) return fmi2Error;
     if (check_references(instance, "fmi2GetReal", vr, nvr, N_REALS) != fmi2OK) return fmi2Error;
+    if (instance->data.mode == MODE_INITIALIZATION) {
+        /* FMI 2.0: in initialization mode the outputs are calculated from what is set so far
+         * (a master's back edge reads them before this instance exits initialization) */
+        ModelData trial = instance->data;
+        if (start_model(instance, &trial) != fmi2OK) return fmi2Error;
+        for (k = 0; k < nvr; k++) value[k] = trial.reals[vr[k]];
+        return fmi2OK;
+    }
     for (k = 0; k < nvr; k++) value[k] = instance->data.reals[vr[k]];
     return fmi2OK;
 }

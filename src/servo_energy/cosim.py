@@ -322,6 +322,9 @@ class Master:
             for column, buffer, k in slots:
                 column[row] = buffer[k]
 
+        for stage in stages:  # outputs as calculated in initialization mode: what a back edge carries in
+            if stage.get_outputs is not None:
+                stage.get_outputs()
         for instance, stage in zip(order, stages, strict=True):
             for k, source, j in stage.copies:  # initial values flow in order, as the steps do
                 stage.inputs[k] = source[j]
