@@ -183,6 +183,18 @@ MUTANTS = (
         "if (value[k] < v->minimum || value[k] > v->maximum)",
         "if (value[k] < v->minimum)",
     ),
+    Mutant(
+        "outputs not calculated in initialization mode",
+        "fmi2_slave.c",
+        "if (instance->data.mode == MODE_INITIALIZATION) {",
+        "if (0) {",
+    ),
+    Mutant(
+        "a dimensionless value written with the unit 1",
+        "drivetrain.c",
+        '"dc_bus.external", p[P_DC_BUS_EXTERNAL], "",',
+        '"dc_bus.external", p[P_DC_BUS_EXTERNAL], " 1",',
+    ),
 )
 
 
