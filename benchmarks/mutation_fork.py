@@ -27,9 +27,11 @@ import ast
 import importlib
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 import types
 from collections.abc import Iterable, Iterator
@@ -102,12 +104,21 @@ class Recorder:
             self.failed.add(report.nodeid)
 
 
+def use_temporary_folder(folder: Path) -> None:
+    """This process's temporary files (``tempfile``'s default folder; the master's FMU extractions
+    among them) under ``folder``: a forked child leaves by ``os._exit``, which runs no exit
+    handler, so whoever waits for it removes the folder."""
+    folder.mkdir(parents=True, exist_ok=True)
+    tempfile.tempdir = str(folder)
+
+
 def baseline(source: Path, args: list[str], scratch: Path) -> dict[str, Any]:
     """The unmutated tests under coverage, in a child: lines -> tests, durations, failures."""
     read, write = os.pipe()
     child = os.fork()
     if child == 0:
         os.close(read)
+        use_temporary_folder(scratch.with_name(scratch.name + ".tmp"))  # removed with the clone
         cov = coverage.Coverage(data_file=None, include=[str(source)])
         recorder = Recorder(cov)
         cov.start()
@@ -310,6 +321,11 @@ def first_failure(scratch: Path, job: Job) -> Path:
     return scratch / f"mutant{job.index}.failed"
 
 
+def temporary_folder(scratch: Path, job: Job) -> Path:
+    """Where a job's child makes its temporary files (:func:`use_temporary_folder`)."""
+    return scratch / f"mutant{job.index}.tmp"
+
+
 class FirstFailure:
     """A pytest plugin: the id of the first test that fails, written to ``path``."""
 
@@ -327,6 +343,7 @@ def start(job: Job, tests: list[str], module: types.ModuleType, scratch: Path) -
     exit status is pytest's (99: the change cannot be made in memory)."""
     child = os.fork()
     if child == 0:
+        use_temporary_folder(temporary_folder(scratch, job))
         if job.module_code is not None:
             changed = module_changes(module, job.module_code)
             if changed is None:
@@ -370,6 +387,7 @@ def run_jobs(
             done, status = os.waitpid(child, os.WNOHANG)
             if done:
                 del running[child]
+                shutil.rmtree(temporary_folder(scratch, job), ignore_errors=True)
                 failure = first_failure(scratch, job)
                 if failure.exists():
                     kills[failure.read_text()] = kills.get(failure.read_text(), 0) + 1
@@ -381,6 +399,7 @@ def run_jobs(
                 os.kill(child, signal.SIGKILL)
                 os.waitpid(child, 0)
                 del running[child]
+                shutil.rmtree(temporary_folder(scratch, job), ignore_errors=True)
                 yield job.index, "timeout"
 
 
