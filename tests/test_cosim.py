@@ -6,6 +6,9 @@ import atexit
 import gc
 import math
 import os
+import signal
+import threading
+import time
 import types
 from pathlib import Path
 
@@ -15,6 +18,7 @@ from fmpy.fmi2 import fmi2Real, fmi2ValueReference
 
 import servo_energy.cosim as cosim
 from conftest import ROOT
+from servo_energy import interrupts
 from servo_energy.cosim import Component, Master
 from servo_energy.errors import FmuError
 from servo_energy.fmi.build import fmu_paths
@@ -256,3 +260,47 @@ def test_a_run_from_a_later_start_takes_its_own_steps(fmus: Path) -> None:
     trace = Master([Component("meter", meter)], [], record=[("meter", "grid_energy")]).run(2.011, 2.0)
     np.testing.assert_allclose(trace.time, 2.0 + np.arange(12) * 1e-3, rtol=0.0, atol=1e-12)
     assert len(trace["meter.grid_energy"]) == 12
+
+
+def test_ctrl_c_during_a_run_ends_it_between_two_steps(fmus: Path) -> None:
+    """SIGINT while the master steps pythonfmu's meter (whose Python code runs in this
+    interpreter): only noted inside a call, raised as KeyboardInterrupt between two steps (never
+    inside the FMU, where it would be fmi2Fatal), every instance freed; the next run is not
+    interrupted; outside a run the handler raises at once."""
+    meter = fmu_paths(fmus, "belt")["EnergyMeter"]
+    master = Master([Component("meter", meter)], [], record=[("meter", "grid_energy")])
+
+    def live() -> int:
+        gc.collect()
+        return sum(type(o).__name__ == "EnergyMeter" for o in gc.get_objects())
+
+    previous = signal.signal(signal.SIGINT, interrupts.handler)
+    try:
+        before = live()
+        threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT)).start()
+        began = time.monotonic()
+        with pytest.raises(KeyboardInterrupt):
+            master.run(1000.0)  # a million steps: far longer than the half second
+        assert time.monotonic() - began < 30.0 and live() == before
+        assert len(master.run(0.005)["meter.grid_energy"]) == 6
+        with pytest.raises(KeyboardInterrupt):
+            interrupts.handler(signal.SIGINT, None)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def test_a_signal_while_deferred_waits_for_the_master_and_is_raised_once() -> None:
+    """Inside :func:`interrupts.deferred` the handler only notes a signal; the master's
+    ``raise_pending`` raises it once; after the block the handler raises at once again."""
+    with interrupts.deferred():
+        interrupts.handler(signal.SIGTERM, None)
+        interrupts.handler(signal.SIGINT, None)
+        with pytest.raises(KeyboardInterrupt):
+            interrupts.raise_pending()
+        interrupts.raise_pending()  # noted once: nothing left to raise
+    with pytest.raises(KeyboardInterrupt):
+        interrupts.handler(signal.SIGINT, None)
+    with pytest.raises(RuntimeError), interrupts.deferred():
+        raise RuntimeError("a failed run")
+    with pytest.raises(KeyboardInterrupt):  # the block ended by an error: no longer deferring
+        interrupts.handler(signal.SIGINT, None)
