@@ -14,7 +14,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import fmi2Fatal, fmi2Real, fmi2ValueReference
+from pythonfmu import Fmi2Slave
 
 import servo_energy.cosim as cosim
 from conftest import ROOT
@@ -304,3 +306,32 @@ def test_a_signal_while_deferred_waits_for_the_master_and_is_raised_once() -> No
         raise RuntimeError("a failed run")
     with pytest.raises(KeyboardInterrupt):  # the block ended by an error: no longer deferring
         interrupts.handler(signal.SIGINT, None)
+
+
+def test_after_an_instance_fails_fatally_the_others_are_still_freed(
+    fmus: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """FMI forbids any call into an instance after fmi2Fatal, so the master leaves that one alone
+    and frees the rest. No FMU of ours fails fatally in a run, so a stand-in ends the first
+    meter's initialization with fmi2Fatal; the second, a real one, must still be freed."""
+    meter = fmu_paths(fmus, "belt")["EnergyMeter"]
+    exit_initialization = cosim.FMU2ResidentSlave.exitInitializationMode
+
+    def fatal_for_the_first(slave: cosim.FMU2ResidentSlave) -> int:
+        if slave.instanceName == "first":
+            raise FMICallException("fmi2ExitInitializationMode", fmi2Fatal)
+        return int(exit_initialization(slave))
+
+    monkeypatch.setattr(cosim.FMU2ResidentSlave, "exitInitializationMode", fatal_for_the_first)
+    master = Master(
+        [Component("first", meter), Component("second", meter)], [], record=[("second", "grid_energy")]
+    )
+
+    def live() -> list[str]:
+        gc.collect()
+        return sorted(o.instance_name for o in gc.get_objects() if isinstance(o, Fmi2Slave))
+
+    before = live()
+    with pytest.raises(FmuError, match=r"^first: fmi2ExitInitializationMode returned fmi2Fatal"):
+        master.run(0.01)
+    assert live() == sorted([*before, "first"])  # the first is left alone, the second freed
