@@ -22,7 +22,7 @@ from fmu_host import Loaded
 from servo_energy.cycle import CycleSettings, plan_cycle
 from servo_energy.drive.parameters import record_values
 from servo_energy.fmi.build import BUILDS
-from servo_energy.fmi.enumerations import MOTION_LAW, TIMING
+from servo_energy.fmi.enumerations import MOTION_LAW, TIMING, TRANSMISSION_KIND
 from servo_energy.fmi.interfaces import INTERFACES, METER_CHANNELS
 from servo_energy.plant_record import load_plant
 
@@ -141,8 +141,24 @@ def test_meter_integrates_each_channel_per_eq_11(fmus: Path) -> None:
     [
         ("belt/TrajectoryPlanner.fmu", {"T": 1.0, "t1": 0.6}, "t1 + t3 = 1.2"),
         ("belt/TrajectoryPlanner.fmu", {"profile": 9}, "profile = 9: must be one of 1 (trapezoidal)"),
-        ("belt/TrajectoryPlanner.fmu", {"transmission.kind": 2}, "transmission.kind = 'gear'"),
-        ("belt/TrajectoryPlanner.fmu", {"distance": 1e300}, "fmi2ExitInitializationMode"),
+        (
+            "belt/TrajectoryPlanner.fmu",
+            {"transmission.kind": 2},
+            "bad: fmi2ExitInitializationMode: transmission.kind = 'gear': "
+            'this FMU declares units for "belt"',
+        ),
+        (
+            "gear/TrajectoryPlanner.fmu",
+            {"transmission.kind": 1},
+            "bad: fmi2ExitInitializationMode: transmission.kind = 'belt': "
+            'this FMU declares units for "gear"',
+        ),
+        # an exception not of ours: named by its type
+        (
+            "belt/TrajectoryPlanner.fmu",
+            {"distance": 1e300},
+            "bad: fmi2ExitInitializationMode: OverflowError: ",
+        ),
         (  # an axis that would jump back by 0.1 m at every period
             "belt/AxisSchedule.fmu",
             {"moves": 2, "period": 3.0, "move1.distance": 0.3, "move2.start": 1.5, "move2.distance": -0.2},
@@ -183,6 +199,34 @@ def test_bad_inputs_and_steps_are_discarded_with_a_logged_error(fmus, fmu, input
     loaded.close()
 
 
+@pytest.mark.parametrize("kind", ["belt", "gear"])
+def test_a_planner_starts_as_its_build_and_at_rest_until_it_plans(fmus: Path, kind: str) -> None:
+    """Each build's planners default to their own transmission kind (1 belt, 2 gear); read in
+    initialization mode, before the plan is made at its exit, every output is 0 and not finished,
+    as the meter's energies are (FMI lets a master read them there)."""
+    for name in ("TrajectoryPlanner", "AxisSchedule"):
+        planner = Loaded(fmus / kind / f"{name}.fmu", "planner")
+        assert planner.slave.getInteger([planner.refs["transmission.kind"]]) == [
+            TRANSMISSION_KIND.value(kind)
+        ]
+        planner.slave.setupExperiment(startTime=0.0)
+        planner.slave.enterInitializationMode()
+        outputs = [v for v in planner.description.modelVariables if v.causality == "output"]
+        reals = [v.valueReference for v in outputs if v.type == "Real"]
+        booleans = [v.valueReference for v in outputs if v.type == "Boolean"]
+        assert planner.slave.getReal(reals) == [0.0] * len(reals) and len(reals) >= 3, name
+        assert planner.slave.getBoolean(booleans) == [False], name
+        planner.slave.exitInitializationMode()
+        planner.close()
+    meter = Loaded(fmus / "EnergyMeter.fmu", "meter")
+    meter.slave.setupExperiment(startTime=0.0)
+    meter.slave.enterInitializationMode()
+    energies = [v.valueReference for v in meter.description.modelVariables if v.causality == "output"]
+    assert meter.slave.getReal(energies) == [0.0] * 15
+    meter.slave.exitInitializationMode()
+    meter.close()
+
+
 def test_meter_state_round_trips(fmus: Path) -> None:
     meter = Loaded(fmus / "EnergyMeter.fmu", "meter")
     meter.start({})
@@ -191,10 +235,14 @@ def test_meter_state_round_trips(fmus: Path) -> None:
         meter.step(n * 0.1, 0.1)
     saved = meter.slave.getFMUstate()
     names = [f"{c}_{q}" for c in METER_CHANNELS for q in ("energy", "energy_consumed", "energy_regenerated")]
+    at_save = meter.get(*names)
     for n in range(10, 20):
         meter.step(n * 0.1, 0.1)
     after = meter.get(*names)
+    meter.set({"motor_power": 99.0})
     meter.slave.setFMUstate(saved)
+    # the variables come back at once (outputs and inputs), not only at the next step
+    assert meter.get(*names) == at_save and meter.get("motor_power", "grid_power") == [10.0, -3.0]
     for n in range(10, 20):
         meter.step(n * 0.1, 0.1)
     assert meter.get(*names) == after

@@ -48,6 +48,13 @@ class Variable:
     maximum: float | None = None
     enumeration: Enumeration | None = None
 
+    @property
+    def variability(self) -> str:
+        """FMI 2.0's variability: ``fixed`` for a parameter, else ``continuous`` (Real) or ``discrete``."""
+        if self.causality == "parameter":
+            return "fixed"
+        return "continuous" if self.kind == "Real" else "discrete"
+
 
 def plant_parameters() -> tuple[Variable, ...]:
     """The plant-record parameters, as FMU parameters (shared by plant and planner)."""

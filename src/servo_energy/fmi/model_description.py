@@ -84,7 +84,7 @@ def skeleton(model: str, description: str, variables: tuple[Variable, ...]) -> E
             name=var.name,
             valueReference=str(references[var.name]),
             causality=var.causality,
-            variability=_variability(var),
+            variability=var.variability,
         )
         typed = ElementTree.SubElement(element, "Integer" if var.kind == "Enumeration" else var.kind)
         if var.causality != "output":
@@ -184,12 +184,6 @@ def build_hash_of(description: bytes) -> str | None:
     root = ElementTree.fromstring(description)
     build = root.find(f"VendorAnnotations/Tool[@name='{TOOL}']/Build")
     return None if build is None else build.get("hash")
-
-
-def _variability(var: Variable) -> str:
-    if var.causality == "parameter":
-        return "fixed"
-    return "continuous" if var.kind == "Real" else "discrete"
 
 
 def _position(root: ElementTree.Element, tag: str) -> int:

@@ -57,19 +57,12 @@ def register(slave: Fmi2Slave, variables: Iterable[Variable], store: MutableMapp
     """Register ``variables`` on ``slave``, each reading and writing ``store[name]``."""
     for var in variables:
         store[var.name] = var.start if var.start is not None else _zero(var)
-        if var.causality == "parameter":
-            variability = Fmi2Variability.fixed
-        elif var.kind == "Real":
-            variability = Fmi2Variability.continuous
-        else:
-            variability = Fmi2Variability.discrete
-        text = f"{var.description} [{var.unit}]" if var.unit else var.description
         slave.register_variable(
             _TYPES[var.kind](
                 var.name,
                 causality=_CAUSALITY[var.causality],
-                variability=variability,
-                description=text,
+                variability=Fmi2Variability[var.variability],
+                description=var.description,  # the build writes the unit in (model_description.complete)
                 getter=_getter(store, var.name),
                 setter=None if var.causality == "output" else _setter(store, var.name),
             ),
