@@ -7,6 +7,8 @@ import gc
 import math
 import os
 import signal
+import subprocess
+import sys
 import threading
 import time
 import types
@@ -335,3 +337,17 @@ def test_after_an_instance_fails_fatally_the_others_are_still_freed(
     with pytest.raises(FmuError, match=r"^first: fmi2ExitInitializationMode returned fmi2Fatal"):
         master.run(0.01)
     assert live() == sorted([*before, "first"])  # the first is left alone, the second freed
+
+
+def test_a_fresh_process_neither_defers_nor_holds_a_signal() -> None:
+    """Before any run: nothing pending (the first run is not interrupted at its first step) and a
+    signal raised at once (a fresh process, as the CLI starts)."""
+    code = (
+        "from servo_energy import interrupts\n"
+        "interrupts.raise_pending()\n"
+        "try:\n    interrupts.handler(2, None)\nexcept KeyboardInterrupt:\n    print('raised')\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60.0
+    )
+    assert done.stdout == "raised\n"
