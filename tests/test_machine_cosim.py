@@ -221,7 +221,8 @@ def test_the_residuals_report_a_known_imbalance_as_itself(fmus: Path) -> None:
     ``d`` off from there (reported as ``d / grid``); a plant whose own residual reads ``d`` at one
     step reports ``d / |its DC-link energy|``: each ``1e-3`` of its scale, to 1e-11 (the runs' own
     residuals are below 1e-12). The plant is Z's, whose DC-link energy still changes in the last
-    step."""
+    step. Where the grid's or Z's energy nets to 0 at the end, each is relative to the largest
+    energy its balance reached (a residual in J would otherwise pass for a relative one)."""
     cycle, schedule = random_cycle(13, 5.5e-4)
     run = run_machine(cycle, schedule, fmus)
     signals = dict(run.trace.signals)
@@ -237,6 +238,25 @@ def test_the_residuals_report_a_known_imbalance_as_itself(fmus: Path) -> None:
     booked = MachineRun(cycle, schedule, Trace(run.trace.time, signals), run.closed)
     assert booked.balance_residual == pytest.approx(1e-3, abs=1e-11)
     assert booked.plant_residual == pytest.approx(1e-3, abs=1e-11)
+    # the same books with the grid's energy moved into the supply's account, so that the grid nets
+    # to 0 (as a regenerative supply's can): the imbalance is relative to the largest energy in
+    # the balance, not the grid's 0 (the residual in J would pass for a relative one)
+    signals["bus.energy_supply"] = signals["bus.energy_supply"] - signals["bus.energy_grid"]
+    signals["bus.energy_grid"] = np.zeros_like(signals["bus.energy_grid"])
+    links = sum(signals[f"{a.name}_plant.energy_dc_link"] for a in cycle.machine.axes)
+    capacitor = signals["bus.energy_capacitor"] - signals["bus.energy_capacitor"][0]
+    accounts = ("bus.energy_supply", "bus.energy_chopper")
+    largest = max(
+        [float(np.max(np.abs(signals[k]))) for k in accounts]
+        + [float(np.max(np.abs(e))) for e in (links, capacitor)]
+    )
+    netted = MachineRun(cycle, schedule, Trace(run.trace.time, signals), run.closed)
+    assert netted.balance_residual == pytest.approx(1e-3 * grid / largest, rel=1e-8)  # 1.0006e-3, not 1.8 J
+    # and Z's DC-link energy netted to 0 at the end: its residual relative to the largest it reached
+    end = abs(float(link[-1]))
+    signals[f"{z}.energy_dc_link"] = np.append(link[:-1], 0.0)
+    netted = MachineRun(cycle, schedule, Trace(run.trace.time, signals), run.closed)
+    assert netted.plant_residual == pytest.approx(1e-3 * end / float(np.max(np.abs(link[:-1]))), rel=1e-8)
 
 
 def test_an_axis_takes_as_many_moves_as_its_planner_and_no_more(fmus: Path) -> None:

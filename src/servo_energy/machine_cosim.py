@@ -14,12 +14,14 @@ step::
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ._types import FloatArray
 from .bus_cycle import BusCycle, bus_cycle
 from .cosim import Component, Connection, Master, Trace
 from .drive.parameters import record_values
@@ -52,6 +54,15 @@ BUS_TRACED = (
     "energy_capacitor",
     "energy_balance_residual",
 )
+
+
+def _relative(residual: float, energies: Sequence[FloatArray]) -> float:
+    """``residual`` (J) relative to the first of ``energies`` at the end; where that is 0 (a net
+    grid energy of 0 on a regenerative supply, an axis whose DC-link energy nets to 0), to the
+    largest magnitude any of them reaches; where all are 0 throughout, ``residual`` itself (the
+    bus's is then 0: it is a sum of these energies)."""
+    scale = abs(float(energies[0][-1])) or max(float(np.max(np.abs(e))) for e in energies)
+    return residual / scale if scale else residual
 
 
 def machine_system(cycle: MachineCycle, schedule: Schedule, fmus: Path) -> tuple[Master, float]:
@@ -158,22 +169,23 @@ class MachineRun:
     @property
     def balance_residual(self) -> float:
         """The largest ``|grid - supply - chopper - sum dc link - d(C V^2 / 2)|`` over the run (each
-        energy from the start to the step), relative to the grid energy at the end."""
+        energy from the start to the step), relative to the grid energy at the end
+        (:func:`_relative`)."""
         t = self.trace
-        links = sum(t[f"{a.name}_plant.energy_dc_link"] for a in self.cycle.machine.axes)
+        links = np.sum([t[f"{a.name}_plant.energy_dc_link"] for a in self.cycle.machine.axes], axis=0)
         capacitor = t["bus.energy_capacitor"] - t["bus.energy_capacitor"][0]
-        residual = t["bus.energy_grid"] - t["bus.energy_supply"] - t["bus.energy_chopper"] - links - capacitor
-        worst, grid = float(np.max(np.abs(residual))), float(t["bus.energy_grid"][-1])
-        return worst / abs(grid) if grid else worst
+        terms = (t["bus.energy_grid"], t["bus.energy_supply"], t["bus.energy_chopper"], links, capacitor)
+        residual = terms[0] - terms[1] - terms[2] - terms[3] - terms[4]
+        return _relative(float(np.max(np.abs(residual))), terms)
 
     @property
     def plant_residual(self) -> float:
-        """The largest of the plants' own balance residuals, relative to their DC-link energy."""
+        """The largest of the plants' own balance residuals, each relative to its DC-link energy at
+        the end (:func:`_relative`)."""
         worst = 0.0
         for axis in self.cycle.machine.axes:
             residual = float(np.max(np.abs(self.trace[f"{axis.name}_plant.energy_balance_residual"])))
-            link = abs(float(self.trace[f"{axis.name}_plant.energy_dc_link"][-1])) or 1.0
-            worst = max(worst, residual / link)
+            worst = max(worst, _relative(residual, (self.trace[f"{axis.name}_plant.energy_dc_link"],)))
         return worst
 
     def record(self) -> dict[str, Any]:
