@@ -134,6 +134,13 @@ def test_a_refused_parameter_names_the_component_the_call_and_the_fmus_message(f
         master.run(0.01)
 
 
+def _live_slaves() -> list[str]:
+    """The instance names of pythonfmu's slaves alive in this interpreter (an instance freed by
+    fmi2FreeInstance is collected)."""
+    gc.collect()
+    return sorted(o.instance_name for o in gc.get_objects() if isinstance(o, Fmi2Slave))
+
+
 def test_a_run_frees_every_instance_it_made(fmus: Path) -> None:
     """pythonfmu's slaves are objects of this interpreter: after each run none of the meter's is
     left alive (fmi2FreeInstance called for every instance that did not fail fatally). Each run
@@ -141,16 +148,12 @@ def test_a_run_frees_every_instance_it_made(fmus: Path) -> None:
     meter = fmu_paths(fmus, "belt")["EnergyMeter"]
     master = Master([Component("meter", meter)], [], record=[("meter", "grid_energy")])
 
-    def live() -> int:
-        gc.collect()
-        return sum(type(o).__name__ == "EnergyMeter" for o in gc.get_objects())
-
-    before = live()
+    before = _live_slaves()
     for _ in range(2):
         trace = master.run(0.011)
         np.testing.assert_allclose(trace.time, np.arange(12) * 1e-3, rtol=0.0, atol=1e-15)
         assert len(trace["meter.grid_energy"]) == 12
-        assert live() == before
+        assert _live_slaves() == before
 
 
 @pytest.mark.parametrize("step", [0.0, -1e-3, math.inf, math.nan])
@@ -274,18 +277,14 @@ def test_ctrl_c_during_a_run_ends_it_between_two_steps(fmus: Path) -> None:
     meter = fmu_paths(fmus, "belt")["EnergyMeter"]
     master = Master([Component("meter", meter)], [], record=[("meter", "grid_energy")])
 
-    def live() -> int:
-        gc.collect()
-        return sum(type(o).__name__ == "EnergyMeter" for o in gc.get_objects())
-
     previous = signal.signal(signal.SIGINT, interrupts.handler)
     try:
-        before = live()
+        before = _live_slaves()
         threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT)).start()
         began = time.monotonic()
         with pytest.raises(KeyboardInterrupt):
             master.run(1000.0)  # a million steps: far longer than the half second
-        assert time.monotonic() - began < 30.0 and live() == before
+        assert time.monotonic() - began < 30.0 and _live_slaves() == before
         assert len(master.run(0.005)["meter.grid_energy"]) == 6
         with pytest.raises(KeyboardInterrupt):
             interrupts.handler(signal.SIGINT, None)
@@ -329,14 +328,10 @@ def test_after_an_instance_fails_fatally_the_others_are_still_freed(
         [Component("first", meter), Component("second", meter)], [], record=[("second", "grid_energy")]
     )
 
-    def live() -> list[str]:
-        gc.collect()
-        return sorted(o.instance_name for o in gc.get_objects() if isinstance(o, Fmi2Slave))
-
-    before = live()
+    before = _live_slaves()
     with pytest.raises(FmuError, match=r"^first: fmi2ExitInitializationMode returned fmi2Fatal"):
         master.run(0.01)
-    assert live() == sorted([*before, "first"])  # the first is left alone, the second freed
+    assert _live_slaves() == sorted([*before, "first"])  # the first is left alone, the second freed
 
 
 def test_a_fresh_process_neither_defers_nor_holds_a_signal() -> None:
