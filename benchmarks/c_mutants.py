@@ -8,7 +8,8 @@ make by mistake (a dropped term, a swapped branch, a wrong sign, a lost bound). 
 is cloned to a scratch folder (its committed state), the mutant applied to its ``fmu_src/``, and
 the tests run there with ``PYTHONPATH`` on the clone, so the session's FMUs are built from the
 mutated sources: killed when a test fails, survived when all pass.  Not in CI (one test run of
-about a minute per mutant).  Prints one line per mutant and the score, for docs/testing.md.
+about a minute per mutant).  Prints one line per mutant, the score and the time taken, for
+docs/testing.md.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import argparse
 import subprocess
 import sys
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -224,6 +226,7 @@ def main() -> None:
     parser.add_argument("--only", nargs="+", help="run the mutants with these names only")
     args = parser.parse_args()
     chosen = [m for m in MUTANTS if not args.only or m.name in args.only]
+    began = time.monotonic()
     with tempfile.TemporaryDirectory(prefix="servo_energy_c_mutants_") as scratch:
         work = Path(scratch) / "repo"
         subprocess.run(["git", "clone", "-q", str(ROOT), str(work)], check=True)
@@ -232,7 +235,8 @@ def main() -> None:
             print(f"{result:<9} {mutant.file:<16} {mutant.name}", flush=True)
     killed = sum(1 for _, r in results if r == "killed")
     score = 100.0 * killed / len(results)
-    print(f"C models: {killed} killed of {len(results)} hand-made mutants ({score:.1f} %)")
+    elapsed = time.monotonic() - began
+    print(f"C models: {killed} killed of {len(results)} hand-made mutants ({score:.1f} %), {elapsed:.0f} s")
 
 
 if __name__ == "__main__":
