@@ -202,8 +202,8 @@ def test_bad_inputs_and_steps_are_discarded_with_a_logged_error(fmus, fmu, input
 @pytest.mark.parametrize("kind", ["belt", "gear"])
 def test_a_planner_starts_as_its_build_and_at_rest_until_it_plans(fmus: Path, kind: str) -> None:
     """Each build's planners default to their own transmission kind (1 belt, 2 gear); read in
-    initialization mode, before the plan is made at its exit, every output is 0 and not finished,
-    as the meter's energies are (FMI lets a master read them there)."""
+    initialization mode (FMI lets a master read outputs there), before the plan is made at its
+    exit, every output is 0 and not finished."""
     for name in ("TrajectoryPlanner", "AxisSchedule"):
         planner = Loaded(fmus / kind / f"{name}.fmu", "planner")
         assert planner.slave.getInteger([planner.refs["transmission.kind"]]) == [
@@ -218,6 +218,9 @@ def test_a_planner_starts_as_its_build_and_at_rest_until_it_plans(fmus: Path, ki
         assert planner.slave.getBoolean(booleans) == [False], name
         planner.slave.exitInitializationMode()
         planner.close()
+
+
+def test_the_meter_reads_no_energy_in_initialization_mode(fmus: Path) -> None:
     meter = Loaded(fmus / "EnergyMeter.fmu", "meter")
     meter.slave.setupExperiment(startTime=0.0)
     meter.slave.enterInitializationMode()
