@@ -24,24 +24,38 @@ class Clock:
 def test_each_point_rewrites_one_line_with_its_counts_elapsed_time_and_eta(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    clock = Clock(100.0)
+    clock = Clock(4.0)  # a small origin: elapsed = now - start, not now % start
     monkeypatch.setattr(time, "monotonic", clock)
     stream = io.StringIO()
     bar = Progress(4, stream=stream)
-    clock.now = 106.0  # 6 s for the first point: 3 left, 18 s to go
+    clock.now = 7.0  # 3 s for the first point: 3 left, 9 s to go
     bar.advance("T = 1.2 s")
-    first = stream.getvalue()
-    assert first == ("\r[#####...............] 1/4 points  6 s elapsed, ETA 18 s  T = 1.2 s").ljust(90)
-    clock.now = 110.0  # 10 s for three points: 1 left, 3.3 s to go
+    assert stream.getvalue() == "\r[#####...............] 1/4 points  3 s elapsed, ETA 9 s  T = 1.2 s".ljust(
+        90
+    )
+    clock.now = 9.0  # 5 s for two: 2.5 s each, 5 s to go
     bar.advance()
+    assert stream.getvalue()[90:] == "\r[##########..........] 2/4 points  5 s elapsed, ETA 5 s  ".ljust(90)
+    clock.now = 14.0  # 10 s for three: 1 left, 3.3 s to go
     bar.advance()
-    third = stream.getvalue()[2 * 90 :]
-    assert third == "\r[###############.....] 3/4 points  10 s elapsed, ETA 3 s  ".ljust(90)
-    clock.now = 112.0
+    assert stream.getvalue()[
+        2 * 90 :
+    ] == "\r[###############.....] 3/4 points  10 s elapsed, ETA 3 s  ".ljust(90)
+    clock.now = 16.0
     bar.advance("last")
-    fourth = stream.getvalue()[3 * 90 :]
-    assert fourth == "\r[####################] 4/4 points  12 s elapsed, ETA 0 s  last".ljust(90) + "\n"
+    last = "\r[####################] 4/4 points  12 s elapsed, ETA 0 s  last".ljust(90) + "\n"
+    assert stream.getvalue()[3 * 90 :] == last
     assert bar.done == bar.total == 4
+
+
+def test_a_long_sweep_ends_its_line_once_after_its_last_point() -> None:
+    stream = io.StringIO()
+    bar = Progress(300, stream=stream)  # counts past the integers CPython caches
+    for _ in range(299):
+        bar.advance()
+    assert "\n" not in stream.getvalue()
+    bar.advance()
+    assert stream.getvalue().count("\n") == 1 and stream.getvalue().endswith("\n")
 
 
 def test_the_bar_rounds_to_the_nearest_of_twenty_cells() -> None:
