@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import fmi2Error
 
 from fmu_host import Loaded
 from machine_cases import CYCLE, one_axis_cycle, random_cycle
@@ -113,13 +115,27 @@ def test_compiled_bus_equals_its_specification(
         assert compiled[-1, BUS_OUTPUTS.index("energy_returned")] > 10.0
 
 
-def test_bus_refuses_a_bad_supply(fmus: Path) -> None:
+@pytest.mark.parametrize(
+    ("values", "needle"),
+    [
+        ({"dc_bus.supply": 3}, "dc_bus.supply = 3: must be 1 (rectifier) or 2 (regenerative)"),
+        # declared min="0" in the modelDescription; the 0 itself is refused too (a division by it)
+        ({"dc_bus.supply_efficiency": -0.5}, "dc_bus.supply_efficiency = -0.5: must be > 0"),
+        ({"dc_bus.supply_efficiency": 0.0}, "dc_bus.supply_efficiency = 0: must be > 0"),
+        ({"dc_bus.supply_efficiency": 1.5}, "dc_bus.supply_efficiency = 1.5: must be <= 1"),
+        ({"dc_bus.substep": -1e-4}, "dc_bus.substep = -0.0001 s: must be > 0"),
+        ({"dc_bus.substep": 0.0}, "dc_bus.substep = 0 s: must be > 0"),
+        ({"dc_bus.capacitance": 0.0}, "dc_bus.capacitance = 0 F: must be > 0"),
+    ],
+)
+def test_bus_refuses_a_bad_parameter_naming_it(fmus: Path, values: dict[str, float], needle: str) -> None:
     bus = Loaded(fmus / "DcBus.fmu", "bus")
     bus.slave.setupExperiment(startTime=0.0)
     bus.slave.enterInitializationMode()
-    with pytest.raises(Exception):  # noqa: B017 (fmpy raises its own FMICallException)
-        bus.set({"dc_bus.supply": 3})
-    assert any("dc_bus.supply = 3: must be 1 (rectifier) or 2 (regenerative)" in m for _, _, m in bus.log)
+    with pytest.raises(FMICallException) as refused:
+        bus.set({"dc_bus.supply": SUPPLY.value("regenerative"), **values})
+    assert refused.value.status == fmi2Error
+    assert any(needle in m for _, _, m in bus.log), bus.log
 
 
 def test_external_dc_link_equals_the_specification(fmus: Path) -> None:

@@ -20,22 +20,25 @@ import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import fmi2Error
 
 from conftest import PLANTS, ROOT, scenario_copy
 from fmu_host import Loaded
 from servo_energy.cycle import CycleSampler, plan_cycle
 from servo_energy.drive.drivetrain import Drivetrain, DrivetrainParameters
 from servo_energy.drive.parameters import record_values
+from servo_energy.errors import BuildError
 from servo_energy.fmi.build import BUILDS, build_fmus, build_hash, default_source, ensure_fmus
+from servo_energy.fmi.c_plant import COMPILED, build_compiled
 from servo_energy.fmi.enumerations import TRANSMISSION_KIND
 from servo_energy.fmi.interfaces import PLANT
+from servo_energy.fmi.model_description import BuildInfo
 from servo_energy.machine_cycle import is_machine_cycle
 from servo_energy.names import coordinate
 from servo_energy.scenario import load_scenario
 
 SCENARIOS = sorted(p for p in (ROOT / "scenarios").glob("*.toml") if not is_machine_cycle(p))
 OUTPUTS = [v.name for v in PLANT if v.causality == "output"]
-FMI_ERROR = 3
 
 
 def specification_run(
@@ -229,6 +232,7 @@ CARTESIAN = {
         ({"transmission.kind": 7}, "kind = 7: must be 1 (belt), 2 (gear), 3 (screw) or 4 (rack)"),
         ({"dc_bus.chopper_on": 500.0}, "dc_bus.chopper_on = 500 V: must be above dc_bus.supply_voltage"),
         ({"load.incline": 2.0}, "load.incline = 2 rad: must be <= 1.5707963"),
+        ({"load.incline": -2.0}, "load.incline = -2 rad: must be >= -1.5707963"),
         ({"transmission.efficiency": 1.5}, "transmission.efficiency = 1.5: must be <= 1"),
         ({"drive.substep": 1e-2}, "drive.current_bandwidth = 3000 rad/s: too high for drive.substep"),
         ({"load.inertia": 0.5}, "load.inertia = 0.5 kg.m2: not used with a linear axis"),
@@ -245,9 +249,9 @@ def test_invalid_parameters_return_fmi2error_with_a_logged_reason(
     with pytest.raises(FMICallException) as refused:
         plant.set({**CARTESIAN, **values})
         plant.slave.exitInitializationMode()
-    assert refused.value.status == FMI_ERROR
+    assert refused.value.status == fmi2Error
     assert any(
-        status == FMI_ERROR and category == "logStatusError" and needle in message
+        status == fmi2Error and category == "logStatusError" and needle in message
         for status, category, message in plant.log
     ), plant.log
     # in the error state it refuses to step, and it can be reset and used again
@@ -263,6 +267,7 @@ def test_invalid_parameters_return_fmi2error_with_a_logged_reason(
     ("action", "needle"),
     [
         (lambda p: p.set({"q_ref": float("nan")}), "q_ref = nan m: must be finite"),
+        (lambda p: p.set({"dc_link_voltage": -5.0}), "dc_link_voltage = -5 V: must be >= 0"),
         (lambda p: p.step(0.0, 0.0), "communicationStepSize = 0 s"),
         (lambda p: p.step(0.0, float("inf")), "communicationStepSize = inf s"),
         (lambda p: p.step(0.0, 1e3), "needs 4000000 sub-steps of drive.substep = 0.00025 s, at most 1000000"),
@@ -275,7 +280,7 @@ def test_bad_inputs_and_steps_are_refused(fmus: Path, action, needle: str) -> No
     plant.start(CARTESIAN)
     with pytest.raises(FMICallException) as refused:
         action(plant)
-    assert refused.value.status == FMI_ERROR
+    assert refused.value.status == fmi2Error
     assert any(needle in message for _, _, message in plant.log), plant.log
     plant.close()
 
@@ -338,7 +343,7 @@ def test_diverging_parameters_are_refused_not_returned_as_nan(fmus: Path) -> Non
     with pytest.raises(FMICallException) as refused:
         for n in range(50):
             plant.step(n * 1e-3, 1e-3)
-    assert refused.value.status == FMI_ERROR
+    assert refused.value.status == fmi2Error
     assert any("the ServoPlant diverged" in m for _, _, m in plant.log)
     plant.close()
 
@@ -456,3 +461,26 @@ def test_no_c_compiler_is_one_line_saying_what_to_install(tmp_path: Path) -> Non
         and "no C compiler 'no-such-compiler-cc'" in lines[0]
         and "apt-get install gcc" in lines[0]
     )
+
+
+@pytest.mark.parametrize(
+    ("script", "reason"),
+    [
+        ('echo "drivetrain.c:1:1: error: boom" >&2; exit 1', "drivetrain.c:1:1: error: boom"),
+        ('echo "internal compiler error" >&2; kill -SEGV $$', "internal compiler error"),  # crashed
+    ],
+)
+def test_a_failing_compiler_is_a_build_error_with_its_own_message(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, script: str, reason: str
+) -> None:
+    compiler = tmp_path / "failing-cc"
+    compiler.write_text(f"#!/bin/sh\n{script}\n")
+    compiler.chmod(0o755)
+    monkeypatch.setenv("CC", str(compiler))
+    target = tmp_path / "ServoPlant.fmu"
+    with pytest.raises(BuildError) as failed:
+        build_compiled(
+            target, COMPILED["ServoPlant"], "belt", default_source() / "servo_plant", BuildInfo("h")
+        )
+    assert str(failed.value) == f"compiling the ServoPlant FMU failed: {reason}"
+    assert not target.exists()

@@ -23,7 +23,7 @@ from pathlib import Path
 from xml.etree import ElementTree
 
 from ..atomic import write_zip
-from ..drive.parameters import MAX_SUBSTEPS, PARAMETERS
+from ..drive.parameters import MAX_SUBSTEPS
 from ..errors import BuildError
 from .enumerations import TRANSMISSION_KIND
 from .interfaces import Variable, build_interface
@@ -115,22 +115,27 @@ def _c_number(value: float) -> str:
     return repr(float(value))
 
 
+def _lower_bound(var: Variable) -> str:
+    """The C check's rule for a Real's least value: > 0 or >= 0 where its minimum is 0, else its
+    ``minimum`` (``BOUND_ANY``: none, or the one in the table)."""
+    if var.minimum == 0.0:
+        return "BOUND_POSITIVE" if var.exclusive_minimum else "BOUND_NON_NEGATIVE"
+    return "BOUND_ANY"
+
+
 def variables_header(model: CompiledModel, kind: str | None, guid: str) -> str:
     """``variables.h`` of ``model`` (for the ``kind`` build): its variables in value-reference order."""
     variables = build_interface(model.name, kind)
-    bounds = {p.name: p.bound for p in PARAMETERS}
     reals = [v for v in variables if v.kind == "Real"]
     integers = [v for v in variables if v.kind in ("Integer", "Enumeration")]
     enums, rows = [], []
     for k, var in enumerate(reals):
         unit = resolve(var.unit, kind) if var.unit else "1"
         enums.append(f"    {_identifier(var.name, var.causality)} = {k}, /* {var.name}, {unit} */")
-        bound = {"positive": "BOUND_POSITIVE", "non_negative": "BOUND_NON_NEGATIVE"}.get(
-            bounds.get(var.name, "any"), "BOUND_ANY"
-        )
+        bound = _lower_bound(var)
         start = float(var.start) if var.start is not None else 0.0
         maximum = var.maximum if var.maximum is not None else math.inf
-        minimum = var.minimum if var.minimum is not None and bounds.get(var.name) == "any" else -math.inf
+        minimum = var.minimum if var.minimum is not None and bound == "BOUND_ANY" else -math.inf
         role = f"ROLE_{var.causality.upper()}"
         limits = f"{_c_number(maximum)}, {_c_number(minimum)}"
         suffix = "" if unit == "1" else f" {unit}"

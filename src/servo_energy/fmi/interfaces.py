@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Literal
 
-from ..drive.parameters import PARAMETERS
+from ..drive.parameters import PARAMETERS, Parameter
 from .enumerations import MOTION_LAW, SUPPLY, TIMING, TRANSMISSION_KIND, Enumeration
 
 __all__ = [
@@ -36,7 +36,11 @@ Causality = Literal["parameter", "input", "output"]
 
 @dataclass(frozen=True)
 class Variable:
-    """One FMU variable."""
+    """One FMU variable; ``exclusive_minimum``: its minimum is refused too (a value must be above it).
+
+    FMI 2.0's ``min`` is inclusive, so the modelDescription says ``min="0"`` for a value that must
+    be > 0; the compiled FMUs' checks refuse the 0 itself.
+    """
 
     name: str
     kind: Kind
@@ -47,6 +51,7 @@ class Variable:
     minimum: float | None = None
     maximum: float | None = None
     enumeration: Enumeration | None = None
+    exclusive_minimum: bool = False
 
     @property
     def variability(self) -> str:
@@ -56,21 +61,24 @@ class Variable:
         return "continuous" if self.kind == "Real" else "discrete"
 
 
+def _parameter(parameter: Parameter) -> Variable:
+    """``parameter`` as a Real FMU parameter: its bound as ``min`` (0 for > 0 and >= 0) and ``max``."""
+    return Variable(
+        parameter.name,
+        "Real",
+        "parameter",
+        parameter.description,
+        parameter.unit,
+        parameter.default,
+        minimum=parameter.minimum if parameter.bound == "any" else 0.0,
+        maximum=parameter.maximum,
+        exclusive_minimum=parameter.bound == "positive",
+    )
+
+
 def plant_parameters() -> tuple[Variable, ...]:
     """The plant-record parameters, as FMU parameters (shared by plant and planner)."""
-    return (choice("transmission.kind", TRANSMISSION_KIND, "belt"),) + tuple(
-        Variable(
-            p.name,
-            "Real",
-            "parameter",
-            p.description,
-            p.unit,
-            p.default,
-            minimum=p.minimum if p.bound == "any" else 0.0,
-            maximum=p.maximum,
-        )
-        for p in PARAMETERS
-    )
+    return (choice("transmission.kind", TRANSMISSION_KIND, "belt"),) + tuple(map(_parameter, PARAMETERS))
 
 
 def choice(name: str, enumeration: Enumeration, start: str) -> Variable:
@@ -222,10 +230,7 @@ BUS_PORTS = 8
 def _bus_parameters() -> tuple[Variable, ...]:
     known = {p.name: p for p in PARAMETERS}
     names = ("capacitance", "supply_voltage", "supply_resistance", "chopper_on", "chopper_resistance")
-    return tuple(
-        Variable(p.name, "Real", "parameter", p.description, p.unit, p.default, minimum=0.0)
-        for p in (known[f"dc_bus.{name}"] for name in names)
-    )
+    return tuple(_parameter(known[f"dc_bus.{name}"]) for name in names)
 
 
 DC_BUS: tuple[Variable, ...] = (
@@ -240,8 +245,18 @@ DC_BUS: tuple[Variable, ...] = (
         1.0,
         0.0,
         1.0,
+        exclusive_minimum=True,
     ),
-    Variable("dc_bus.substep", "Real", "parameter", "the bus's integration step", "s", 5e-5, minimum=0.0),
+    Variable(
+        "dc_bus.substep",
+        "Real",
+        "parameter",
+        "the bus's integration step",
+        "s",
+        5e-5,
+        minimum=0.0,
+        exclusive_minimum=True,
+    ),
     *(
         Variable(f"port{k}_power", "Real", "input", f"what axis {k}'s inverters take from the bus", "W", 0.0)
         for k in range(1, BUS_PORTS + 1)
