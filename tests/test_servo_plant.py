@@ -8,6 +8,7 @@ and a logged message; its state round-trips; fmpy rebuilds it from its sources.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 import shutil
@@ -15,6 +16,7 @@ import subprocess
 import sys
 import zipfile
 from pathlib import Path
+from xml.etree import ElementTree
 
 import numpy as np
 import pytest
@@ -400,6 +402,22 @@ def test_instances_are_independent_and_reset_restarts(fmus: Path) -> None:
     assert first.get("q", "energy_electrical") == [q1, e1]
     first.close()
     second.close()
+
+
+@pytest.mark.parametrize("fmu", ["belt/ServoPlant.fmu", "gear/ServoPlant.fmu", "DcBus.fmu"])
+def test_each_compiled_fmu_carries_exactly_the_sources_it_is_built_from(fmus: Path, fmu: str) -> None:
+    """Its C files (the ``<SourceFiles>`` of its description), every header and the generated
+    ``variables.h``: no C file of the other model, nothing else."""
+    model = COMPILED[Path(fmu).stem]
+    headers = {p.name for p in (default_source() / "servo_plant").glob("*.h")}
+    with zipfile.ZipFile(fmus / fmu) as archive:
+        carried = {n.removeprefix("sources/") for n in archive.namelist() if n.startswith("sources/")}
+        description = ElementTree.fromstring(archive.read("modelDescription.xml"))
+    listed = [f.get("name") for f in description.iterfind("CoSimulation/SourceFiles/File")]
+    assert carried == headers | set(model.sources) | {"variables.h"}
+    assert listed == list(model.sources)
+    with pytest.raises(dataclasses.FrozenInstanceError):  # a model is a constant no caller changes
+        model.sources = ()  # type: ignore[misc]
 
 
 def test_fmpy_rebuilds_it_from_its_sources_alone(fmus: Path, tmp_path: Path) -> None:

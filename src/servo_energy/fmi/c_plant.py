@@ -201,10 +201,11 @@ def variables_header(model: CompiledModel, kind: str | None, guid: str) -> str:
 def _integer_row(var: Variable) -> str:
     """``{name, start, min, max, "allowed"}`` of an Integer (an enumeration's items in words)."""
     enumeration = var.enumeration
-    assert enumeration is not None, var.name  # the compiled models' Integers are all enumerations
+    # the compiled models' Integers are all choices (:func:`.interfaces.choice`): a start, two items or more
+    assert enumeration is not None and var.start is not None, var.name
     items = [f"{k} ({name})" for k, name in enumerate(enumeration.items, start=1)]
-    allowed = ", ".join(items[:-1]) + f" or {items[-1]}" if len(items) > 1 else items[0]
-    return f'    {{"{var.name}", {int(var.start or 1)}, 1, {len(enumeration.items)}, "{allowed}"}}'
+    allowed = ", ".join(items[:-1]) + f" or {items[-1]}"
+    return f'    {{"{var.name}", {int(var.start)}, 1, {len(enumeration.items)}, "{allowed}"}}'
 
 
 def build_compiled(
