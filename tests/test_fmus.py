@@ -164,6 +164,7 @@ def test_meter_integrates_each_channel_per_eq_11(fmus: Path) -> None:
             {"moves": 2, "period": 3.0, "move1.distance": 0.3, "move2.start": 1.5, "move2.distance": -0.2},
             "move2.distance = -0.2: ends the period at 0.1, not 0: the moves' distances must sum to 0",
         ),
+        ("belt/AxisSchedule.fmu", {"period": 0.0}, "period = 0.0: must be a finite number > 0 s"),  # no moves
     ],
 )
 def test_planner_refusals_are_logged_as_errors_and_steps_discarded(fmus, fmu, values, needle) -> None:  # type: ignore[no-untyped-def]

@@ -310,3 +310,12 @@ def test_the_sampler_gives_the_motion_across_its_blocks_and_when_the_grid_change
         if n == 2999:
             assert counted.blocks == 3
     assert counted.blocks == 8
+
+
+@pytest.mark.parametrize("period", [0.0, -1.0, float("nan"), float("inf")])
+def test_a_period_that_is_not_a_finite_number_above_zero_is_refused_even_without_moves(period: float) -> None:
+    """An axis with no moves rests at 0 whatever the period, but a period of 0 s or NaN would
+    divide by itself at every sample (``t mod period``); refused by name."""
+    with pytest.raises(InputError, match=rf"^period = {period}: must be a finite number > 0 s$"):
+        AxisMotion.of([], period, 1)
+    assert AxisMotion.of([], 1e-3, 1).duration == 1e-3

@@ -13,6 +13,7 @@ motion is finished.  The AxisSchedule FMU samples this (``fmu_src/servo_axis_sch
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -43,8 +44,11 @@ class AxisMotion:
         ------
         InputError
             A move starts before 0 or before the one it follows ends, starts away from where the
-            axis stands, the last does not end at 0, or ends after the period.
+            axis stands, the last does not end at 0, or ends after the period; the period is not
+            a finite number > 0 s.
         """
+        if not (math.isfinite(period) and period > 0.0):
+            raise InputError("period", period, "must be a finite number > 0 s")
         ordered = tuple(sorted(moves, key=lambda m: m.start))
         previous, position = 0.0, 0.0
         scale = max((float(m.move.distance) for m in ordered), default=1.0)
