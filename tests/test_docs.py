@@ -1,7 +1,9 @@
 """The reference tables in docs/ are the declarations they document: what a user reads is what runs.
 
-A row's default, unit, range and meaning are compared with the declaration, so a change to
-either side alone fails here; the figures the text quotes at the defaults are recomputed.
+``docs/fmu-variables.md`` is the generator's output (``servo_energy.fmi.reference``); its plant
+parameters, the record guide's ``[drive]`` and ``[dc_bus]`` table and the FMU guide's choices are
+read back and compared with the declarations' own fields, so a change to either side alone fails
+here; the figures the text quotes at the defaults are recomputed.
 """
 
 from __future__ import annotations
@@ -12,19 +14,22 @@ import re
 import pytest
 
 from conftest import ROOT
-from servo_energy.drive.parameters import COORDINATE_UNITS, DEFAULTS, PARAMETERS, Parameter
+from servo_energy.drive.parameters import DEFAULTS, PARAMETERS, Parameter
 from servo_energy.fmi.enumerations import ENUMERATIONS, MOTION_LAW, SUPPLY, TIMING, TRANSMISSION_KIND
+from servo_energy.fmi.reference import HEADER, markdown, unit_text
 
 DOCS = ROOT / "docs"
 ANGLES = {"pi": math.pi, "pi/2": math.pi / 2, "-pi": -math.pi, "-pi/2": -math.pi / 2}
 """The limits the range column writes as multiples of pi, rad."""
 
 
-def table(document: str, header: str) -> dict[str, list[str]]:
-    """The rows of the table in ``document`` under the header row ``header``, keyed by their first
-    cell without its backticks, each the list of its other cells."""
+def table(document: str, header: str, section: str = "") -> dict[str, list[str]]:
+    """The rows of the table in ``document`` (after the heading ``section``, if given) under the
+    header row ``header``, keyed by their first cell without its backticks, each the list of its
+    other cells."""
     lines = (DOCS / document).read_text(encoding="utf-8").splitlines()
-    assert lines.count(header) == 1, f"{document}: {lines.count(header)} tables under {header}"
+    lines = lines[lines.index(section) :] if section else lines
+    assert header in lines, f"{document}: no table under {header} after {section!r}"
     rows: dict[str, list[str]] = {}
     for line in lines[lines.index(header) + 2 :]:
         if not line.startswith("|"):
@@ -35,34 +40,42 @@ def table(document: str, header: str) -> dict[str, list[str]]:
     return rows
 
 
-def documented_unit(unit: str) -> str:
-    """A load-side placeholder unit as the docs write it, the belt build's then the gear build's."""
-    belt, gear = COORDINATE_UNITS["belt"], COORDINATE_UNITS["gear"]
-    return f"{belt[unit]} or {gear[unit]}" if unit in belt else unit
+def documented_range(text: str) -> tuple[float | None, bool, float | None]:
+    """``> 0``, ``>= min``, ``<= max``, joined by ", ": (minimum, whether it is refused, maximum)."""
+    minimum, exclusive, maximum = None, False, None
+    for limit in text.split(", "):
+        sign, value = limit.split(" ")
+        number = ANGLES.get(value) or float(value)
+        if sign == "<=":
+            maximum = number
+        else:
+            minimum, exclusive = number, sign == ">"
+    return minimum, exclusive, maximum
 
 
-def documented_range(text: str) -> tuple[str, float | None, float | None]:
-    """``> 0``, ``>= 0``, either with ``, <= max``, or ``in [min, max]``: (bound, minimum, maximum)."""
-    interval = re.fullmatch(r"in \[(\S+), (\S+)\]", text)
-    if interval:
-        return "any", ANGLES[interval[1]], ANGLES[interval[2]]
-    bound, _, maximum = text.partition(", <= ")
-    return {"> 0": "positive", ">= 0": "non_negative"}[bound], None, float(maximum) if maximum else None
-
-
-def assert_documents(cells: list[str], parameter: Parameter) -> None:
-    default, unit, bounds, meaning = cells
+def assert_documents(default: str, unit: str, bounds: str, meaning: str, parameter: Parameter) -> None:
+    """The row's default, unit, range and meaning are ``parameter``'s, read from its own fields."""
+    minimum = parameter.minimum if parameter.bound == "any" else 0.0
     assert float(default) == parameter.default, parameter.name
-    assert unit == documented_unit(parameter.unit), parameter.name
-    assert documented_range(bounds) == (parameter.bound, parameter.minimum, parameter.maximum), parameter.name
+    assert unit == unit_text(parameter.unit), parameter.name
+    expected = (minimum, parameter.bound == "positive", parameter.maximum)
+    assert documented_range(bounds) == expected, parameter.name
     assert meaning == parameter.description, parameter.name
 
 
-def test_the_fmu_guide_tables_every_plant_parameter_in_its_declared_order() -> None:
-    rows = table("fmus.md", "| variable | default | unit | range | meaning |")
-    assert list(rows) == [parameter.name for parameter in PARAMETERS]
+def test_the_fmu_reference_is_the_one_the_declarations_give() -> None:
+    assert (DOCS / "fmu-variables.md").read_text(encoding="utf-8") == markdown()
+
+
+@pytest.mark.parametrize("model", ["TrajectoryPlanner", "ServoPlant", "AxisSchedule"])
+def test_the_fmu_reference_tables_every_plant_parameter_as_declared(model: str) -> None:
+    rows = table("fmu-variables.md", HEADER, section=f"## {model}")
+    reals = {name: cells for name, cells in rows.items() if cells[:2] == ["parameter", "Real"]}
+    plant = [name for name in reals if name in DEFAULTS]
+    assert plant == [parameter.name for parameter in PARAMETERS]
     for parameter in PARAMETERS:
-        assert_documents(rows[parameter.name], parameter)
+        _, _, default, unit, bounds, meaning = reals[parameter.name]
+        assert_documents(default, unit, bounds, meaning, parameter)
 
 
 def test_the_record_guide_tables_the_drive_and_bus_keys_a_record_may_set() -> None:
@@ -70,7 +83,7 @@ def test_the_record_guide_tables_the_drive_and_bus_keys_a_record_may_set() -> No
     settable = {p.name: p for p in PARAMETERS if p.name.startswith(("drive.", "dc_bus."))}
     assert set(rows) == set(settable) - {"dc_bus.external"}  # the FMU's switch, not a record key
     for name, cells in rows.items():
-        assert_documents(cells, settable[name])
+        assert_documents(*cells, settable[name])
 
 
 def test_the_energy_the_record_guide_says_the_capacitor_stores_at_the_defaults() -> None:

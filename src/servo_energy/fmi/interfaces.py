@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Literal
 
-from ..drive.parameters import PARAMETERS, Parameter
+from ..drive.parameters import DEFAULTS, PARAMETERS, Parameter
 from .enumerations import MOTION_LAW, SUPPLY, TIMING, TRANSMISSION_KIND, Enumeration
 
 __all__ = [
@@ -104,7 +104,7 @@ PLANT: tuple[Variable, ...] = (
         "input",
         "the external DC link's voltage (dc_bus.external = 1), held over the step",
         "V",
-        540.0,
+        DEFAULTS["dc_bus.supply_voltage"],
         minimum=0.0,
     ),
     *_outputs(
@@ -147,8 +147,19 @@ PLANT: tuple[Variable, ...] = (
 PLANNER: tuple[Variable, ...] = (
     choice("profile", MOTION_LAW, "trapezoidal"),
     choice("timing", TIMING, "given"),
-    Variable("distance", "Real", "parameter", "move length L", "q", 0.25, minimum=0.0),
-    Variable("T", "Real", "parameter", "move time (timing given or t1)", "s", 1.0, minimum=0.0),
+    Variable(
+        "distance", "Real", "parameter", "move length L", "q", 0.25, minimum=0.0, exclusive_minimum=True
+    ),
+    Variable(
+        "T",
+        "Real",
+        "parameter",
+        "move time (timing given or t1)",
+        "s",
+        1.0,
+        minimum=0.0,
+        exclusive_minimum=True,
+    ),
     Variable("t1", "Real", "parameter", "acceleration time (timing given)", "s", 0.3, minimum=0.0),
     Variable("t3", "Real", "parameter", "deceleration time (timing given); 0: as t1", "s", 0.0, minimum=0.0),
     Variable("t1_ratio", "Real", "parameter", "t1/T = t3/T when T is optimised", "1", 1.0 / 3.0, 0.0, 0.5),
@@ -172,7 +183,16 @@ MAX_AXIS_MOVES = 8
 """Moves per axis and cycle the AxisSchedule FMU takes."""
 
 AXIS_SCHEDULE: tuple[Variable, ...] = (
-    Variable("period", "Real", "parameter", "the machine cycle's period", "s", 1.0, minimum=0.0),
+    Variable(
+        "period",
+        "Real",
+        "parameter",
+        "the machine cycle's period",
+        "s",
+        1.0,
+        minimum=0.0,
+        exclusive_minimum=True,
+    ),
     Variable("cycles", "Integer", "parameter", "cycles to run", start=1, minimum=1),
     Variable(
         "moves",
@@ -191,7 +211,16 @@ AXIS_SCHEDULE: tuple[Variable, ...] = (
             Variable(
                 f"move{k}.start", "Real", "parameter", f"move {k}'s start in the cycle", "s", 0.0, minimum=0.0
             ),
-            Variable(f"move{k}.T", "Real", "parameter", f"move {k}'s duration", "s", 1.0, minimum=0.0),
+            Variable(
+                f"move{k}.T",
+                "Real",
+                "parameter",
+                f"move {k}'s duration",
+                "s",
+                1.0,
+                minimum=0.0,
+                exclusive_minimum=True,
+            ),
             Variable(f"move{k}.distance", "Real", "parameter", f"move {k}'s signed displacement", "q", 0.0),
             Variable(
                 f"move{k}.t1_ratio", "Real", "parameter", f"move {k}'s t1/T = t3/T", "1", 1.0 / 3.0, 0.0, 0.5
