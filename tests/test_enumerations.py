@@ -7,8 +7,6 @@ A unit resolves to itself, or for a load-coordinate placeholder to the kind's SI
 
 from __future__ import annotations
 
-import dataclasses
-
 import pytest
 
 from servo_energy.drive.parameters import COORDINATE_UNITS
@@ -87,10 +85,3 @@ def test_a_unit_resolves_to_itself_and_an_unknown_one_is_refused() -> None:
         resolve("furlong", "belt")
     with pytest.raises(KeyError, match="unit 'q' has no definition"):
         resolve("q", None)  # a placeholder needs a kind
-
-
-def test_an_enumeration_is_a_constant_no_caller_can_change() -> None:
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        MOTION_LAW.items = ("trapezoidal",)  # type: ignore[misc]
-    assert MOTION_LAW.items == PROFILES
-    assert len({MOTION_LAW, Enumeration("MotionLaw", PROFILES, MOTION_LAW.description)}) == 1

@@ -10,6 +10,7 @@ identity (version, hash, coordinate) is recorded.
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import uuid
 import zipfile
@@ -22,6 +23,7 @@ from fmpy import read_model_description
 
 from fmu_host import Loaded
 from servo_energy import __version__
+from servo_energy.drive.parameters import PARAMETERS
 from servo_energy.fmi.build import BUILDS, FmuBuild, build_hash, default_source
 from servo_energy.fmi.c_plant import COMPILED
 from servo_energy.fmi.enumerations import MOTION_LAW, TRANSMISSION_KIND
@@ -291,3 +293,19 @@ def test_a_skeleton_of_every_kind_is_valid_fmi_2(tmp_path: Path) -> None:
     assert [v.valueReference for v in read.modelVariables] == list(value_references(EVERY_KIND).values())
     assert build_hash_of(description) == "0" * 64
     assert build_hash_of(b"<fmiModelDescription/>") is None
+
+
+@pytest.mark.parametrize(
+    ("declaration", "field"),
+    [
+        (MOTION_LAW, "items"),
+        (COMPILED["DcBus"], "sources"),
+        (INTERFACES["ServoPlant"][0], "start"),
+        (PARAMETERS[0], "default"),
+    ],
+    ids=["Enumeration", "CompiledModel", "Variable", "Parameter"],
+)
+def test_the_declarations_are_constants_no_caller_can_change(declaration: object, field: str) -> None:
+    """Every build and every FMU instance in a process shares them: a change would reach all."""
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        setattr(declaration, field, None)

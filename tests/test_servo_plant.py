@@ -8,7 +8,6 @@ and a logged message; its state round-trips; fmpy rebuilds it from its sources.
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import re
 import shutil
@@ -416,8 +415,6 @@ def test_each_compiled_fmu_carries_exactly_the_sources_it_is_built_from(fmus: Pa
     listed = [f.get("name") for f in description.iterfind("CoSimulation/SourceFiles/File")]
     assert carried == headers | set(model.sources) | {"variables.h"}
     assert listed == list(model.sources)
-    with pytest.raises(dataclasses.FrozenInstanceError):  # a model is a constant no caller changes
-        model.sources = ()  # type: ignore[misc]
 
 
 def test_fmpy_rebuilds_it_from_its_sources_alone(fmus: Path, tmp_path: Path) -> None:
