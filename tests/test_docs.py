@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import math
 import re
+import subprocess
+import sys
 
 import pytest
 
@@ -108,3 +110,10 @@ def test_the_fmu_guide_tables_every_choice_with_its_numbers() -> None:
     }
     assert set(variables.values()) == set(ENUMERATIONS)
     assert rows == {name: [f"`{kind.name}`", kind.legend()] for name, kind in variables.items()}
+
+
+def test_the_command_the_reference_names_writes_it() -> None:
+    written = subprocess.run(
+        [sys.executable, "-m", "servo_energy.fmi.reference"], capture_output=True, text=True, check=True
+    )
+    assert written.stdout == (DOCS / "fmu-variables.md").read_text(encoding="utf-8")

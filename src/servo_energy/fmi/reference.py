@@ -46,12 +46,11 @@ def range_text(variable: Variable) -> str:
 
 
 def _start_text(variable: Variable) -> str:
+    """A start value, a choice's with its item: ``1 (belt)``; none for an output (calculated)."""
     if variable.start is None:
         return ""
     if variable.enumeration is not None:
-        return f"{variable.start} ({variable.enumeration.items[int(variable.start) - 1]})"
-    if isinstance(variable.start, bool):
-        return "true" if variable.start else "false"
+        return f"{variable.start} ({variable.enumeration.item(variable.name, int(variable.start))})"
     return _number(variable.start)
 
 
