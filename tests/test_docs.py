@@ -112,8 +112,10 @@ def test_the_fmu_guide_tables_every_choice_with_its_numbers() -> None:
     assert rows == {name: [f"`{kind.name}`", kind.legend()] for name, kind in variables.items()}
 
 
-def test_the_command_the_reference_names_writes_it() -> None:
-    written = subprocess.run(
-        [sys.executable, "-m", "servo_energy.fmi.reference"], capture_output=True, text=True, check=True
-    )
-    assert written.stdout == (DOCS / "fmu-variables.md").read_text(encoding="utf-8")
+def test_the_command_the_reference_names_writes_it_and_an_import_writes_nothing() -> None:
+    def output(*args: str) -> str:
+        return subprocess.run([sys.executable, *args], capture_output=True, text=True, check=True).stdout
+
+    reference = (DOCS / "fmu-variables.md").read_text(encoding="utf-8")
+    assert output("-m", "servo_energy.fmi.reference") == reference
+    assert output("-c", "import servo_energy.fmi.reference") == ""
