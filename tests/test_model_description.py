@@ -210,8 +210,9 @@ def test_the_description_records_its_build(fmus: Path, job: FmuBuild) -> None:
         assert categories == {"logStatusError", "logAll"}
         assert cosimulation.get("canGetAndSetFMUstate") == cosimulation.get("canSerializeFMUstate") == "true"
         assert cosimulation.get("needsExecutionTool") == "false"
-    else:
+    else:  # pythonfmu 0.7: its state can be got and set (our slaves restore theirs), not serialised
         assert files == []
+        assert cosimulation.get("canGetAndSetFMUstate") == "true"
 
 
 def test_belt_and_gear_builds_declare_their_load_coordinate(fmus: Path) -> None:
@@ -302,8 +303,9 @@ def test_a_skeleton_of_every_kind_is_valid_fmi_2(tmp_path: Path) -> None:
         (COMPILED["DcBus"], "sources"),
         (INTERFACES["ServoPlant"][0], "start"),
         (PARAMETERS[0], "default"),
+        (BUILDS[0], "kind"),
     ],
-    ids=["Enumeration", "CompiledModel", "Variable", "Parameter"],
+    ids=["Enumeration", "CompiledModel", "Variable", "Parameter", "FmuBuild"],
 )
 def test_the_declarations_are_constants_no_caller_can_change(declaration: object, field: str) -> None:
     """Every build and every FMU instance in a process shares them: a change would reach all."""

@@ -461,6 +461,24 @@ def test_guid_is_derived_from_the_content_and_stale_fmus_are_rebuilt(fmus: Path,
     assert sorted(rebuilt) == sorted(job.path(again) for job in BUILDS)
 
 
+def test_bytecode_beside_the_sources_does_not_change_the_build_hash(tmp_path: Path) -> None:
+    """Importing a pythonfmu script leaves ``__pycache__`` in ``fmu_src``; the hash skips it, so
+    the FMUs are not rebuilt for it (and a changed source after it still counts)."""
+    source = tmp_path / "fmu_src"
+    shutil.copytree(default_source(), source, ignore=shutil.ignore_patterns("__pycache__"))
+    clean = build_hash(source)
+    cache = source / "__pycache__"
+    cache.mkdir()
+    (cache / "servo_trajectory_planner.cpython-312.pyc").write_bytes(b"bytecode")
+    copy = tmp_path / "with_bytecode"
+    shutil.copytree(source, copy)
+    assert build_hash(copy) == clean  # a new path: not the cached hash of the first
+    with (copy / "servo_plant" / "winding.c").open("a") as changed:
+        changed.write("/* a change */\n")
+    build_hash.cache_clear()
+    assert build_hash(copy) != clean
+
+
 def test_no_c_compiler_is_one_line_saying_what_to_install(tmp_path: Path) -> None:
     done = subprocess.run(
         [sys.executable, "-m", "servo_energy", "build-fmus", "--out", str(tmp_path / "fmus")],
