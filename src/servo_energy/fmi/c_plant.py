@@ -117,7 +117,8 @@ def _c_number(value: float) -> str:
 
 def _lower_bound(var: Variable) -> str:
     """The C check's rule for a Real's least value: > 0 or >= 0 where its minimum is 0, else its
-    ``minimum`` (``BOUND_ANY``: none, or the one in the table)."""
+    ``minimum`` (``BOUND_ANY``: none, or the one in the table, inclusive as the C check has it)."""
+    assert not var.exclusive_minimum or var.minimum == 0.0, f"{var.name}: an exclusive minimum must be 0"
     if var.minimum == 0.0:
         return "BOUND_POSITIVE" if var.exclusive_minimum else "BOUND_NON_NEGATIVE"
     return "BOUND_ANY"
