@@ -21,7 +21,8 @@ Killed when a test fails or times out (a loop), survived when the tests pass, un
 test executes the line, incompetent when the mutant does not compile; mutations inside
 annotations are counted apart (never evaluated under ``from __future__ import annotations``).
 Tests that run the package in a subprocess (the CLI, the FMUs) see the mutant only on disk, so
-give the fast path in-process tests.  Each outcome is printed as it ends with its operator and
+give the fast path in-process tests, or pass ``--disk``: every mutant the fast path did not kill
+then runs on disk too.  Each outcome is printed as it ends with its operator and
 occurrence (``#k``: ``mutate_code(source, operator, k)`` rebuilds the mutant), so a stopped run
 still names its survivors; at the end, the score and one line per survivor (operator, occurrence,
 line, function, the mutated line) for docs/testing.md, where each survivor gets its reason.
@@ -188,6 +189,12 @@ def main() -> None:
     parser.add_argument(
         "--json", type=Path, help="write every mutant and its outcome here, updated as each disk run ends"
     )
+    parser.add_argument(
+        "--disk",
+        action="store_true",
+        help="test on disk every mutant the fast path did not kill (for a module its tests run in a "
+        "subprocess, such as the CLI, which the fast path's coverage cannot see)",
+    )
     args = parser.parse_args()
     if not (ROOT / args.module).is_file():
         parser.error(
@@ -212,6 +219,8 @@ def main() -> None:
         )
         tests = shlex.split(args.pytest)
         outcomes, fast = fast_outcomes(work, args.module, tests, chosen, args.parallel)
+        if args.disk:
+            outcomes = ["disk" if o in ("survived", "uncovered") else o for o in outcomes]
         save(args.json, chosen, outcomes)
         order = work / "kill_order.json"
         order.write_text(json.dumps(fast["kill_order"]))
