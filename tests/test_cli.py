@@ -115,6 +115,12 @@ def test_human_table() -> None:
             "argument --distance: '0'",
         ),
         (["energy", AXIS, "--profile", "zigzag", "--distance", "1", "--T", "1"], "zigzag"),
+        # the viewer's proxy listens on the web port + 1: 65535 has no next port
+        (
+            ["run", "cartesian_trapezoidal_test_T", "--rerun", "serve", "65535"],
+            "--rerun serve = '65535': the web port must be an integer in 1024..65534 (its proxy takes",
+        ),
+        (["run", "cartesian_trapezoidal_test_T", "--rerun", "serve", "1023"], "serve = '1023': the web port"),
         (["energy", "plants/none.toml", "--profile", "poly345", "--distance", "1", "--T", "1"], "none.toml"),
         (
             ["energy", AXIS, "--profile", "poly345", "--distance", "1", "--T", "1", "--t1", "0.2"],

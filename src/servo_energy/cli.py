@@ -545,7 +545,9 @@ def _rerun_target(words: list[str]) -> tuple[str, Path | None, int]:
         return mode, Path(rest[0]) if rest else None, WEB_PORT
     port = rest[0] if rest else str(WEB_PORT)
     if not port.isdigit() or not 1024 <= int(port) < 65535:
-        raise InputError("--rerun serve", port, "the web port must be an integer in 1024..65534")
+        raise InputError(
+            "--rerun serve", port, "the web port must be an integer in 1024..65534 (its proxy takes the next)"
+        )
     return mode, None, int(port)
 
 
