@@ -1027,6 +1027,13 @@ def test_schedule_command(tmp_path: Path) -> None:
     assert all(math.isfinite(v) for v in plans)
 
 
+def test_schedule_varies_the_last_move_unless_told(tmp_path: Path) -> None:
+    figure = str(tmp_path / "offset.png")
+    done = cli("schedule", "gantry_pick_place", "--schedules", "16", "--plot", figure, "--json")
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["offset"]["move"] == "z_pick_up"  # the cycle's last of 8 moves
+
+
 @pytest.mark.parametrize(
     ("args", "field"),
     [
