@@ -281,6 +281,17 @@ def test_export_ssp_cli(tmp_path: Path, fmus: Path) -> None:
     assert target.is_file()
     bad = cli("export-ssp", "scenarios/bench_planetary_test_t1.toml", "-o", str(target), "--point", "99")
     assert bad.returncode == 2 and "--point = 99" in bad.stderr
+    first = cli(
+        "export-ssp",
+        "scenarios/bench_planetary_test_t1.toml",
+        "-o",
+        str(target),
+        "--fmus",
+        str(fmus),
+        "--json",
+    )
+    assert first.returncode == 0, first.stderr
+    assert json.loads(first.stdout)["point"] == "t1=0.3"  # by default the sweep's first point, 0
 
 
 def test_a_scenario_names_a_broken_plant_record(tmp_path: Path) -> None:
