@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -165,3 +166,17 @@ def test_mistakes_exit_2_with_one_line(args: list[str], needle: str) -> None:
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0]
     assert "Traceback" not in done.stderr
+
+
+def test_examples_copies_every_shipped_file_once_and_never_overwrites(tmp_path: Path) -> None:
+    listing = json_of("examples")
+    copied = json_of("examples", "--copy", str(tmp_path))
+    assert copied == {**listing, "copied_to": str(tmp_path)}
+    for folder in ("plants", "scenarios"):
+        assert sorted(p.name for p in (tmp_path / folder).iterdir()) == listing[folder]
+        for name in listing[folder]:
+            assert (tmp_path / folder / name).read_bytes() == (ROOT / folder / name).read_bytes()
+    (tmp_path / "scenarios" / listing["scenarios"][0]).write_text("# my edit\n")
+    again = cli("examples", "--copy", str(tmp_path))
+    assert again.returncode == 2 and "would overwrite" in again.stderr
+    assert (tmp_path / "scenarios" / listing["scenarios"][0]).read_text() == "# my edit\n"
