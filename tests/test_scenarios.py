@@ -265,31 +265,18 @@ def test_bad_scenario_exits_2_and_writes_nothing(tmp_path: Path, fmus: Path) -> 
 
 def test_export_ssp_cli(tmp_path: Path, fmus: Path) -> None:
     target = tmp_path / "system.ssp"
-    done = cli(
-        "export-ssp",
-        "scenarios/bench_planetary_test_t1.toml",
-        "-o",
-        str(target),
-        "--fmus",
-        str(fmus),
-        "--point",
-        "2",
-        "--json",
-    )
+
+    def export(*point: str) -> subprocess.CompletedProcess[str]:
+        scenario = "scenarios/bench_planetary_test_t1.toml"
+        return cli("export-ssp", scenario, "-o", str(target), "--fmus", str(fmus), *point, "--json")
+
+    done = export("--point", "2")
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["point"] == "t1=0.6"
     assert target.is_file()
-    bad = cli("export-ssp", "scenarios/bench_planetary_test_t1.toml", "-o", str(target), "--point", "99")
+    bad = export("--point", "99")
     assert bad.returncode == 2 and "--point = 99" in bad.stderr
-    first = cli(
-        "export-ssp",
-        "scenarios/bench_planetary_test_t1.toml",
-        "-o",
-        str(target),
-        "--fmus",
-        str(fmus),
-        "--json",
-    )
+    first = export()
     assert first.returncode == 0, first.stderr
     assert json.loads(first.stdout)["point"] == "t1=0.3"  # by default the sweep's first point, 0
 

@@ -442,6 +442,19 @@ def test_fmpy_rebuilds_it_from_its_sources_alone(fmus: Path, tmp_path: Path) -> 
     assert np.array_equal(ours, theirs)
 
 
+def sources_copy(folder: Path) -> Path:
+    """A copy of the shipped FMU sources in ``folder``, without bytecode."""
+    source = folder / "fmu_src"
+    shutil.copytree(default_source(), source, ignore=shutil.ignore_patterns("__pycache__"))
+    return source
+
+
+def change_a_source(source: Path) -> None:
+    """A comment appended to one C file of ``source``: its content, so its build hash, changes."""
+    with (source / "servo_plant" / "winding.c").open("a") as changed:
+        changed.write("/* a change */\n")
+
+
 def test_guid_is_derived_from_the_content_and_stale_fmus_are_rebuilt(fmus: Path, tmp_path: Path) -> None:
     guids = {job.path(fmus): read_model_description(str(job.path(fmus))).guid for job in BUILDS}
     assert guids[fmus / "belt" / "ServoPlant.fmu"] != guids[fmus / "gear" / "ServoPlant.fmu"]
@@ -452,10 +465,8 @@ def test_guid_is_derived_from_the_content_and_stale_fmus_are_rebuilt(fmus: Path,
         assert read_model_description(str(job.path(again))).guid == guids[job.path(fmus)]
     # up to date: nothing is rebuilt; a changed source: everything is
     assert ensure_fmus(fmus) == []
-    source = tmp_path / "fmu_src"
-    shutil.copytree(default_source(), source, ignore=shutil.ignore_patterns("__pycache__"))
-    with (source / "servo_plant" / "winding.c").open("a") as changed:
-        changed.write("/* a change */\n")
+    source = sources_copy(tmp_path)
+    change_a_source(source)
     assert build_hash(source) != build_hash(default_source())
     rebuilt = ensure_fmus(again, source)
     assert sorted(rebuilt) == sorted(job.path(again) for job in BUILDS)
@@ -464,19 +475,16 @@ def test_guid_is_derived_from_the_content_and_stale_fmus_are_rebuilt(fmus: Path,
 def test_bytecode_beside_the_sources_does_not_change_the_build_hash(tmp_path: Path) -> None:
     """Importing a pythonfmu script leaves ``__pycache__`` in ``fmu_src``; the hash skips it, so
     the FMUs are not rebuilt for it (and a changed source after it still counts)."""
-    source = tmp_path / "fmu_src"
-    shutil.copytree(default_source(), source, ignore=shutil.ignore_patterns("__pycache__"))
+    source = sources_copy(tmp_path)
     clean = build_hash(source)
     cache = source / "__pycache__"
     cache.mkdir()
     (cache / "servo_trajectory_planner.cpython-312.pyc").write_bytes(b"bytecode")
-    copy = tmp_path / "with_bytecode"
-    shutil.copytree(source, copy)
-    assert build_hash(copy) == clean  # a new path: not the cached hash of the first
-    with (copy / "servo_plant" / "winding.c").open("a") as changed:
-        changed.write("/* a change */\n")
+    build_hash.cache_clear()  # the hash is kept per folder: computed again
+    assert build_hash(source) == clean
+    change_a_source(source)
     build_hash.cache_clear()
-    assert build_hash(copy) != clean
+    assert build_hash(source) != clean
 
 
 def test_no_c_compiler_is_one_line_saying_what_to_install(tmp_path: Path) -> None:
