@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -145,6 +146,14 @@ def scenario_copy(tmp_path: Path, name: str, *replacements: tuple[str, str]) -> 
     path = tmp_path / f"{name}.toml"
     path.write_text(text)
     return path
+
+
+def cli(*args: str) -> subprocess.CompletedProcess[str]:
+    """``servo-energy ARGS`` as a user runs it, from the repository's root: its exit status, stdout
+    and stderr (a run that hangs fails after 600 s)."""
+    return subprocess.run(
+        [sys.executable, "-m", "servo_energy", *args], capture_output=True, text=True, cwd=ROOT, timeout=600
+    )
 
 
 def run_command(scenario: Path, fmus: Path, *extra: str) -> list[str]:

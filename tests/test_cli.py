@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-from conftest import PLANTS, ROOT
+from conftest import PLANTS, ROOT, cli
 
 AXIS = str(PLANTS / "cartesian_axis.toml")
 KEYS = {
@@ -24,12 +22,6 @@ KEYS = {
     "peak_speed",
     "feasible",
 }
-
-
-def cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "servo_energy", *args], capture_output=True, text=True, cwd=ROOT, timeout=120
-    )
 
 
 def json_of(*args: str) -> dict:  # type: ignore[type-arg]

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import PLANTS
+from conftest import PLANTS, cli
 from servo_energy.coefficients import round_trip
 from servo_energy.design import MAX_COMBINATIONS, Baseline, design_sweep, parse_grid, write_table
 from servo_energy.drive.drivetrain import DrivetrainParameters
@@ -181,9 +181,7 @@ def test_design_refuses_bad_grids_in_one_line(tmp_path: Path, arguments: list[st
     if "--T" in arguments:
         base[base.index("--T") + 1] = arguments[1]
         arguments = []
-    done = subprocess.run(
-        [sys.executable, "-m", "servo_energy", *base, *arguments], capture_output=True, text=True
-    )
+    done = cli(*base, *arguments)
     assert done.returncode == 2, done.stderr
     assert (
         needle in done.stderr

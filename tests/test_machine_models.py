@@ -6,15 +6,13 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from conftest import PLANTS, ROOT, quickest_within_torque
+from conftest import PLANTS, ROOT, cli, quickest_within_torque
 from servo_energy.drive.parameters import record_values
 from servo_energy.energy import motor_peaks, report
 from servo_energy.errors import InputError, PlantRecordError
@@ -239,11 +237,6 @@ def test_cosimulation_agrees_with_every_policy(fmus: Path, name: str) -> None:
 
 
 def test_cli_regeneration_and_max_T() -> None:
-    def run(*args: str) -> subprocess.CompletedProcess[str]:
-        return subprocess.run(
-            [sys.executable, "-m", "servo_energy", *args], capture_output=True, text=True, timeout=120
-        )
-
     z = str(PLANTS / "ballscrew_z.toml")
     base = [
         "energy",
@@ -261,7 +254,7 @@ def test_cli_regeneration_and_max_T() -> None:
     ]
     records = {}
     for policy in ("net", "consumed", "bus"):
-        done = run(*base, "--regeneration", policy, "--json")
+        done = cli(*base, "--regeneration", policy, "--json")
         assert done.returncode == 0, done.stderr
         records[policy] = json.loads(done.stdout)
     energies = records["net"]["energies"]
@@ -269,9 +262,9 @@ def test_cli_regeneration_and_max_T() -> None:
     assert records["bus"]["energy_round_trip"] == pytest.approx(energies["bus_grid"])
     assert energies["consumed"] > energies["bus_grid"] > energies["net"]
     assert records["net"]["rms_torque_margin_percent"] > 0.0
-    bad = run(*base, "--regeneration", "efficiency:1.5")
+    bad = cli(*base, "--regeneration", "efficiency:1.5")
     assert bad.returncode == 2 and "RHO" in bad.stderr and bad.stderr.count("\n") == 1
-    optimum = run(
+    optimum = cli(
         "optimize",
         z,
         "--profile",

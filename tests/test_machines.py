@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 import time
 import tomllib
 from collections.abc import Callable
@@ -26,6 +24,7 @@ from scipy.integrate import quad
 import servo_energy.bus_batch as bus_batch_module
 import servo_energy.bus_cycle as bus_cycle_module
 import servo_energy.schedule as schedule_module
+from conftest import cli
 from machine_cases import CYCLE, one_axis_cycle, random_cycle, with_axis_plant, with_profile
 from servo_energy.bus_batch import bus_cycles
 from servo_energy.bus_cycle import (
@@ -981,16 +980,6 @@ def test_the_supplies_edges(tmp_path: Path) -> None:
     rectifier = load_machine(path).bus
     assert rectifier.storable_energy == pytest.approx(0.5 * 5.5e-4 * (673.0**2 - 540.0**2))
     assert MachineBus(rectifier.supply, rectifier.bus).supply_efficiency == 1.0  # the default: lossless
-
-
-def cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "servo_energy", *args],
-        capture_output=True,
-        text=True,
-        check=False,
-        timeout=600,
-    )
 
 
 def test_schedule_command(tmp_path: Path) -> None:

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, cli
 from servo_energy.drive.parameters import MAX_SUBSTEPS
 from servo_energy.errors import InputError, ScenarioError
 from servo_energy.machine_cycle import is_machine_cycle
@@ -208,12 +207,6 @@ def test_a_scenario_takes_each_bound_it_names(tmp_path: Path) -> None:
     assert load_scenario(write(tmp_path, GOOD.replace("[cosim]", substeps))).step == 1e-3  # 10^6 sub-steps
     with pytest.raises(ScenarioError, match="at most 10000000"):
         load_scenario(write(tmp_path, full.replace("round_trips = 2000", "round_trips = 2001")))
-
-
-def cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "servo_energy", *args], capture_output=True, text=True, cwd=ROOT, timeout=600
-    )
 
 
 def test_run_writes_the_table_and_traces(tmp_path: Path, fmus: Path) -> None:
