@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import shutil
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -172,3 +174,21 @@ def test_examples_copies_every_shipped_file_once_and_never_overwrites(tmp_path: 
     again = cli("examples", "--copy", str(tmp_path))
     assert again.returncode == 2 and "would overwrite" in again.stderr
     assert (tmp_path / "scenarios" / listing["scenarios"][0]).read_text() == "# my edit\n"
+
+
+def test_a_command_names_the_fmus_it_rebuilt(fmus: Path, tmp_path: Path) -> None:
+    """A missing or damaged FMU is rebuilt and named on stderr (not with ``--json``); current
+    FMUs are used as they are, silently."""
+    folder = tmp_path / "fmus"
+    shutil.copytree(fmus, folder)
+    export = ("export-ssp", "bench_direct_test_T", "-o", str(tmp_path / "system.ssp"), "--fmus", str(folder))
+    (folder / "DcBus.fmu").unlink()
+    missing = cli(*export)
+    assert missing.returncode == 0, missing.stderr
+    assert missing.stderr == f"servo-energy: built DcBus.fmu into {folder} (missing or stale)\n"
+    current = cli(*export)
+    assert (current.returncode, current.stderr) == (0, "")
+    (folder / "belt" / "ServoPlant.fmu").write_bytes(b"not a zip")
+    quiet = cli(*export, "--json")
+    assert (quiet.returncode, quiet.stderr) == (0, "")
+    assert zipfile.is_zipfile(folder / "belt" / "ServoPlant.fmu")

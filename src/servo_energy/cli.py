@@ -366,7 +366,8 @@ def _fmus(folder: Path, quiet: bool) -> Path:
 
     rebuilt = ensure_fmus(folder)
     if rebuilt and not quiet:
-        print(f"servo-energy: built {len(rebuilt)} FMUs into {folder} (missing or stale)", file=sys.stderr)
+        names = ", ".join(str(fmu.relative_to(folder)) for fmu in rebuilt)
+        print(f"servo-energy: built {names} into {folder} (missing or stale)", file=sys.stderr)
     return folder
 
 
