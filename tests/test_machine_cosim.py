@@ -296,9 +296,12 @@ def test_an_axis_takes_as_many_moves_as_its_planner_and_no_more(fmus: Path) -> N
 
 
 def test_run_command_cosimulates_a_machine_cycle(fmus: Path, tmp_path: Path) -> None:
-    """``run`` of a machine cycle: the JSON, result.json, and a Rerun recording read back whose
-    grid power integrates to the co-simulated grid energy and whose axes return to 0."""
+    """``run`` of a machine cycle: the JSON, result.json (into an existing folder, whose other
+    files stay), and a Rerun recording read back whose grid power integrates to the co-simulated
+    grid energy and whose axes return to 0."""
     out, rrd = tmp_path / "out", tmp_path / "machine.rrd"
+    out.mkdir()
+    (out / "notes.txt").write_text("a user's own file\n")
     command = [sys.executable, "-m", "servo_energy", "run", "gantry_pick_place", "--fmus", str(fmus)]
     command += ["--out", str(out), "--rerun", "save", str(rrd), "--json"]
     done = subprocess.run(command, capture_output=True, text=True, check=False, timeout=600)
@@ -307,6 +310,7 @@ def test_run_command_cosimulates_a_machine_cycle(fmus: Path, tmp_path: Path) -> 
     run = record["runs"]["programmed"]
     assert abs(run["grid_deviation_percent"]) <= 0.5
     assert json.loads((out / "result.json").read_text()) == record
+    assert (out / "notes.txt").read_text() == "a user's own file\n"
     series, static = read(rrd)
     grid = series["/programmed/bus/power/grid"]
     cycle = load_machine_cycle(CYCLE)

@@ -42,6 +42,7 @@ from servo_energy.bus_cycle import (
     placed_moves,
     timelines,
 )
+from servo_energy.cli import MAX_CAPACITANCES
 from servo_energy.coefficients import round_trip
 from servo_energy.drive.components import DcBus
 from servo_energy.drive.parameters import DEFAULTS, record_values
@@ -73,6 +74,7 @@ from servo_energy.schedule import (
     shortest_durations,
     within_rated_torque,
 )
+from servo_energy.schedule_output import PLANS
 
 ROOT = Path(__file__).resolve().parents[1]
 GANTRY = ROOT / "plants" / "cartesian_gantry.toml"
@@ -1021,6 +1023,29 @@ def test_schedule_varies_the_last_move_unless_told(tmp_path: Path) -> None:
     done = cli("schedule", "gantry_pick_place", "--schedules", "16", "--plot", figure, "--json")
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["offset"]["move"] == "z_pick_up"  # the cycle's last of 8 moves
+
+
+def test_schedule_sweeps_as_many_capacitances_as_allowed() -> None:
+    """``--capacitance`` with its most values, 100, from 0.1 mF to 0.2 F: a row each, in the order
+    given; each plan's load on the bus (grid - chopper) is the same on every capacitor; a larger
+    one dissipates no more in the chopper, and none from where the plan needs no chopper.  A 101st
+    is refused, naming the bound."""
+    capacitances = [1e-4 * 1.08**k for k in range(MAX_CAPACITANCES)]
+    listed = ",".join(repr(c) for c in capacitances)
+    done = cli("schedule", "gantry_pick_place", "--schedules", "16", "--capacitance", listed, "--json")
+    assert done.returncode == 0, done.stderr
+    *rows, needed = json.loads(done.stdout)["capacitance_sweep"]
+    assert [row["capacitance_F"] for row in rows] == capacitances
+    for plan in PLANS:
+        grid, chopper = (np.array([row[f"{plan}_{kind}_J"] for row in rows]) for kind in ("grid", "chopper"))
+        assert np.max(np.abs(grid - chopper - (grid[0] - chopper[0]))) <= 1e-9 * grid[0], plan
+        assert np.all(np.diff(chopper) <= 1e-9), plan
+        free = needed[f"{plan}_chopper_free_F"]
+        assert 1e-4 < free < capacitances[-1]
+        assert np.all(chopper[np.array(capacitances) >= free * (1 + 1e-9)] <= 1e-9), plan
+    more = cli("schedule", "gantry_pick_place", "--capacitance", f"{listed},0.3")
+    assert more.returncode == 2
+    assert more.stderr.strip().endswith(f"must list 1 to {MAX_CAPACITANCES} capacitances"), more.stderr
 
 
 @pytest.mark.parametrize(

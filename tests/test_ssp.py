@@ -9,6 +9,7 @@ tools; this checks what they read, quickly enough to run under mutation.
 
 from __future__ import annotations
 
+import json
 import re
 import zipfile
 from pathlib import Path
@@ -17,11 +18,12 @@ from xml.etree import ElementTree
 import pytest
 from fmpy import read_model_description
 
-from conftest import PLANTS, ROOT
+from conftest import PLANTS, ROOT, cli
 from servo_energy.cosim import Component, Connection, Master
 from servo_energy.machine_cosim import machine_system
 from servo_energy.machine_cycle import load_machine_cycle
 from servo_energy.scenario import load_scenario
+from servo_energy.schedule import optimise_schedule
 from servo_energy.ssp import (
     INSPECTED,
     MACHINE_INSPECTED,
@@ -186,6 +188,25 @@ def assert_machine_package(cycle_file: Path, fmus: Path, tmp_path: Path) -> Mast
 def test_a_machines_package_is_the_system_our_master_runs(fmus: Path, tmp_path: Path) -> None:
     """The gantry: three axes, their meters, the DcBus and the bus meter, on one DC link."""
     assert_machine_package(ROOT / "scenarios" / "gantry_pick_place.toml", fmus, tmp_path)
+
+
+def test_export_ssp_of_a_machine_packs_the_plan_asked_for(fmus: Path, tmp_path: Path) -> None:
+    """``servo-energy export-ssp`` of a machine cycle: by default the programmed schedule's system,
+    with ``--schedule scheduled`` the optimiser's (their planners' parameters differ)."""
+    cycle_file = ROOT / "scenarios" / "gantry_pick_place.toml"
+    cycle = load_machine_cycle(cycle_file)
+    plans = {"programmed": ((), cycle.programmed)}
+    scheduled = optimise_schedule(cycle, 16).scheduled.schedule
+    plans["scheduled"] = (("--schedule", "scheduled", "--schedules", "16"), scheduled)
+    for plan, (extra, schedule) in plans.items():
+        target, unpacked = tmp_path / f"{plan}.ssp", tmp_path / plan
+        done = cli("export-ssp", str(cycle_file), "-o", str(target), "--fmus", str(fmus), *extra, "--json")
+        assert done.returncode == 0, done.stderr
+        expected = {"ssp": str(target), "scenario": cycle.name, "schedule": plan, "cycles": cycle.cycles}
+        assert json.loads(done.stdout) == expected
+        master, stop = machine_system(cycle, schedule, fmus)
+        unpacked.mkdir()
+        assert_package_is_the_system(target, master, stop, cycle_file.stem, cycle.name, GANTRY, unpacked)
 
 
 def test_a_machine_of_belt_and_gear_axes_packs_both_plants(fmus: Path, tmp_path: Path) -> None:
