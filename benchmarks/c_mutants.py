@@ -192,10 +192,22 @@ MUTANTS = (
         "if (0) {",
     ),
     Mutant(
-        "a dimensionless value written with the unit 1",
+        "a refusal writes the variable's start, not the value refused",
+        "fmi2_slave.c",
+        '"%s = %.16g%s: %s", REALS[k].name, value, REALS[k].unit_suffix, reason);',
+        '"%s = %.16g%s: %s", REALS[k].name, REALS[k].start, REALS[k].unit_suffix, reason);',
+    ),
+    Mutant(
+        "the chopper threshold allowed at the supply voltage",
         "drivetrain.c",
-        '"dc_bus.external", p[P_DC_BUS_EXTERNAL], "",',
-        '"dc_bus.external", p[P_DC_BUS_EXTERNAL], " 1",',
+        "if (!(p[P_DC_BUS_SUPPLY_VOLTAGE] < p[P_DC_BUS_CHOPPER_ON]))",
+        "if (!(p[P_DC_BUS_SUPPLY_VOLTAGE] <= p[P_DC_BUS_CHOPPER_ON]))",
+    ),
+    Mutant(
+        "a negative incline accepted on a gear",
+        "drivetrain.c",
+        "if (!linear && p[P_LOAD_INCLINE] != 0.0)",
+        "if (!linear && p[P_LOAD_INCLINE] > 0.0)",
     ),
 )
 

@@ -28,7 +28,7 @@ from fmu_host import Loaded
 from servo_energy.cycle import CycleSampler, plan_cycle
 from servo_energy.drive.drivetrain import Drivetrain, DrivetrainParameters
 from servo_energy.drive.parameters import record_values
-from servo_energy.errors import BuildError
+from servo_energy.errors import BuildError, InputError
 from servo_energy.fmi.build import BUILDS, build_fmus, build_hash, default_source, ensure_fmus
 from servo_energy.fmi.c_plant import COMPILED, build_compiled
 from servo_energy.fmi.enumerations import TRANSMISSION_KIND
@@ -36,6 +36,7 @@ from servo_energy.fmi.interfaces import PLANT
 from servo_energy.fmi.model_description import BuildInfo
 from servo_energy.machine_cycle import is_machine_cycle
 from servo_energy.names import coordinate
+from servo_energy.plant_record import load_plant
 from servo_energy.scenario import load_scenario
 
 SCENARIOS = sorted(p for p in (ROOT / "scenarios").glob("*.toml") if not is_machine_cycle(p))
@@ -231,14 +232,10 @@ CARTESIAN = {
         ({"load.incline": float("nan")}, "load.incline = nan rad: must be finite"),
         ({"transmission.kind": 2}, "transmission.kind = 2 (gear): this FMU declares units for a linear"),
         ({"transmission.kind": 7}, "kind = 7: must be 1 (belt), 2 (gear), 3 (screw) or 4 (rack)"),
-        ({"dc_bus.chopper_on": 500.0}, "dc_bus.chopper_on = 500 V: must be above dc_bus.supply_voltage"),
         ({"load.incline": 2.0}, "load.incline = 2 rad: must be <= 1.5707963"),
         ({"load.incline": -2.0}, "load.incline = -2 rad: must be >= -1.5707963"),
         ({"transmission.efficiency": 1.5}, "transmission.efficiency = 1.5: must be <= 1"),
-        ({"drive.substep": 1e-2}, "drive.current_bandwidth = 3000 rad/s: too high for drive.substep"),
-        ({"load.inertia": 0.5}, "load.inertia = 0.5 kg.m2: not used with a linear axis"),
         ({"motor.resistance": 0.0}, "motor.resistance = 0 Ohm: must be > 0"),
-        ({"dc_bus.external": 0.5}, "dc_bus.external = 0.5: must be 0 (the plant's own bus) or 1"),
     ],
 )
 def test_invalid_parameters_return_fmi2error_with_a_logged_reason(
@@ -261,6 +258,47 @@ def test_invalid_parameters_return_fmi2error_with_a_logged_reason(
     plant.slave.reset()
     plant.start(CARTESIAN)
     plant.step(0.0, 1e-3)
+    plant.close()
+
+
+INDEX_TABLE = {"transmission.kind": 2, **record_values(load_plant(PLANTS / "index_table.toml"))}
+
+
+@pytest.mark.parametrize(
+    ("build", "values", "mistake"),
+    [
+        ("belt", CARTESIAN, {"load.inertia": 0.5}),
+        ("gear", INDEX_TABLE, {"load.mass": 2.0}),
+        ("gear", INDEX_TABLE, {"load.incline": -0.1}),
+        ("belt", CARTESIAN, {"load.unbalance": 0.3}),
+        ("belt", CARTESIAN, {"load.unbalance_angle": -0.5}),
+        ("belt", CARTESIAN, {"dc_bus.external": 0.5}),
+        ("gear", INDEX_TABLE, {"dc_bus.chopper_on": 500.0}),
+        ("belt", CARTESIAN, {"dc_bus.supply_voltage": 600.0, "dc_bus.chopper_on": 600.0}),
+        ("belt", CARTESIAN, {"drive.substep": 1e-2}),
+        ("gear", INDEX_TABLE, {"motor.inductance": 1e-5}),
+    ],
+)
+def test_a_rule_across_parameters_is_refused_as_the_specification_refuses_it(
+    fmus: Path, build: str, values: dict[str, float], mistake: dict[str, float]
+) -> None:
+    """The rules that take more than one parameter (the load of the other kind of axis, the bus's
+    thresholds, the inner loops' stability): the compiled plant logs the field, value and reason
+    of the Python drivetrain's refusal, with the unit its modelDescription declares."""
+    chosen = {**values, **mistake}
+    with pytest.raises(InputError) as specification:
+        Drivetrain(DrivetrainParameters(build, {k: v for k, v in chosen.items() if k != "transmission.kind"}))
+    field, value, reason = specification.value.field, specification.value.value, specification.value.reason
+    plant = Loaded(fmus / build / "ServoPlant.fmu", "rule")
+    unit = plant.variables[field].unit
+    expected = f"{field} = {value:.16g}{'' if unit == '1' else ' ' + unit}: {reason}"
+    plant.slave.setupExperiment(startTime=0.0)
+    plant.slave.enterInitializationMode()
+    plant.set(chosen)
+    with pytest.raises(FMICallException) as refused:
+        plant.slave.exitInitializationMode()
+    assert refused.value.status == fmi2Error
+    assert (fmi2Error, "logStatusError", expected) in plant.log, plant.log
     plant.close()
 
 

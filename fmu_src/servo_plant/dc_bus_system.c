@@ -2,7 +2,6 @@
 #include "dc_bus_system.h"
 
 #include <math.h>
-#include <stdio.h>
 
 #include "model.h"
 
@@ -60,9 +59,8 @@ int model_start(Model *model, double reals[], const fmi2Integer integers[], char
     DcBusSystem rest = {{0.0, 0.0, 0.0, 0.0, 0.0}, SUPPLY_RECTIFIER, 1.0, 0.0, {0.0}, 0.0, 0.0, 0.0, 0.0,
                         {0.0, 0.0, 0.0, 0.0, 0.0}};
     if (!(reals[P_DC_BUS_SUPPLY_VOLTAGE] < reals[P_DC_BUS_CHOPPER_ON])) {
-        snprintf(message, size, "dc_bus.chopper_on = %.16g V: must be above dc_bus.supply_voltage",
-                 reals[P_DC_BUS_CHOPPER_ON]);
-        return 1;
+        return model_refuse(message, size, P_DC_BUS_CHOPPER_ON, reals[P_DC_BUS_CHOPPER_ON],
+                            "must be above dc_bus.supply_voltage");
     }
     rest.bus.capacitance = reals[P_DC_BUS_CAPACITANCE];
     rest.bus.supply_voltage = reals[P_DC_BUS_SUPPLY_VOLTAGE];

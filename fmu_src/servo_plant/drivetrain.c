@@ -3,13 +3,7 @@
 #include <math.h>
 #include <stdio.h>
 
-#include "variables.h"
-
-static int refuse(char *message, size_t size, const char *name, double value, const char *unit_suffix,
-                  const char *reason) {
-    snprintf(message, size, "%s = %.16g%s: %s", name, value, unit_suffix, reason);
-    return 1;
-}
+#include "model.h"
 
 int drivetrain_linear(TransmissionKind kind) {
     return kind != KIND_GEAR;
@@ -21,21 +15,21 @@ int drivetrain_compose(Drivetrain *dt, const double *p, TransmissionKind kind, c
     double load = linear ? p[P_LOAD_MASS] : p[P_LOAD_INERTIA];
     double current_limit;
     if (linear && p[P_LOAD_INERTIA] != 0.0)
-        return refuse(message, size, "load.inertia", p[P_LOAD_INERTIA], " kg.m2", "not used with a linear axis: set load.mass");
+        return model_refuse(message, size, P_LOAD_INERTIA, p[P_LOAD_INERTIA], "not used with a linear axis: set load.mass");
     if (!linear && p[P_LOAD_MASS] != 0.0)
-        return refuse(message, size, "load.mass", p[P_LOAD_MASS], " kg", "not used with a gear: set load.inertia");
+        return model_refuse(message, size, P_LOAD_MASS, p[P_LOAD_MASS], "not used with a gear: set load.inertia");
     if (!linear && p[P_LOAD_INCLINE] != 0.0)
-        return refuse(message, size, "load.incline", p[P_LOAD_INCLINE], " rad", "linear axes only (belt, screw, rack)");
+        return model_refuse(message, size, P_LOAD_INCLINE, p[P_LOAD_INCLINE], "linear axes only (belt, screw, rack)");
     if (linear && p[P_LOAD_UNBALANCE] != 0.0)
-        return refuse(message, size, "load.unbalance", p[P_LOAD_UNBALANCE], " kg.m", "a gear only (a rotary load)");
+        return model_refuse(message, size, P_LOAD_UNBALANCE, p[P_LOAD_UNBALANCE], "a gear only (a rotary load)");
     if (linear && p[P_LOAD_UNBALANCE_ANGLE] != 0.0)
-        return refuse(message, size, "load.unbalance_angle", p[P_LOAD_UNBALANCE_ANGLE], " rad",
+        return model_refuse(message, size, P_LOAD_UNBALANCE_ANGLE, p[P_LOAD_UNBALANCE_ANGLE],
                       "a gear only (a rotary load)");
     if (p[P_DC_BUS_EXTERNAL] != 0.0 && p[P_DC_BUS_EXTERNAL] != 1.0)
-        return refuse(message, size, "dc_bus.external", p[P_DC_BUS_EXTERNAL], "",
+        return model_refuse(message, size, P_DC_BUS_EXTERNAL, p[P_DC_BUS_EXTERNAL],
                       "must be 0 (the plant's own bus) or 1 (an external DC link)");
     if (!(p[P_DC_BUS_SUPPLY_VOLTAGE] < p[P_DC_BUS_CHOPPER_ON]))
-        return refuse(message, size, "dc_bus.chopper_on", p[P_DC_BUS_CHOPPER_ON], " V",
+        return model_refuse(message, size, P_DC_BUS_CHOPPER_ON, p[P_DC_BUS_CHOPPER_ON],
                       "must be above dc_bus.supply_voltage");
     dt->ratio = ratio;
     dt->substep = p[P_DRIVE_SUBSTEP];
@@ -78,12 +72,12 @@ int drivetrain_compose(Drivetrain *dt, const double *p, TransmissionKind kind, c
         char reason[160];
         snprintf(reason, sizeof reason, "too high for drive.substep = %.16g s (need bandwidth x substep <= 1)",
                  dt->substep);
-        return refuse(message, size, "drive.current_bandwidth", dt->drive.current_bandwidth, " rad/s", reason);
+        return model_refuse(message, size, P_DRIVE_CURRENT_BANDWIDTH, dt->drive.current_bandwidth, reason);
     }
     if (dt->winding.resistance / dt->winding.inductance * dt->substep > 1.0) {
         char reason[160];
         snprintf(reason, sizeof reason, "electrical time constant L/R below drive.substep = %.16g s", dt->substep);
-        return refuse(message, size, "motor.inductance", dt->winding.inductance, " H", reason);
+        return model_refuse(message, size, P_MOTOR_INDUCTANCE, dt->winding.inductance, reason);
     }
     {
         DrivetrainState rest = {0};

@@ -66,6 +66,18 @@ static fmi2Status refuse(Instance *instance, const char *format, ...) {
     return fmi2Error;
 }
 
+int model_refuse(char *message, size_t size, size_t k, double value, const char *reason) {
+    snprintf(message, size, "%s = %.16g%s: %s", REALS[k].name, value, REALS[k].unit_suffix, reason);
+    return 1;
+}
+
+/* Refuse value for the Real of value reference k, for reason (as refuse). */
+static fmi2Status refuse_real(Instance *instance, size_t k, double value, const char *reason) {
+    char message[400];
+    model_refuse(message, sizeof message, k, value, reason);
+    return refuse(instance, "%s", message);
+}
+
 /* Refuse a call made in the wrong state (the instance keeps its state). */
 static fmi2Status misuse(Instance *instance, const char *call) {
     static const char *names[] = {"instantiated", "initialization mode", "step complete", "terminated", "error"};
@@ -174,7 +186,7 @@ static fmi2Status start_model(Instance *instance, ModelData *data) {
     size_t k;
     for (k = 0; k < N_REALS; k++) {
         if (REALS[k].role != ROLE_OUTPUT && real_refused((fmi2ValueReference)k, data->reals[k], reason, sizeof reason))
-            return refuse(instance, "%s = %.16g%s: %s", REALS[k].name, data->reals[k], REALS[k].unit_suffix, reason);
+            return refuse_real(instance, k, data->reals[k], reason);
     }
     if (model_start(&data->model, data->reals, data->integers, message, sizeof message))
         return refuse(instance, "%s", message);
@@ -246,10 +258,9 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
         const RealVariable *v = &REALS[vr[k]];
         if (v->role == ROLE_OUTPUT) return refuse(instance, "%s is an output: it cannot be set", v->name);
         if (v->role == ROLE_PARAMETER && data->mode == MODE_STEP_COMPLETE)
-            return refuse(instance, "%s = %.16g%s: a fixed parameter, set before fmi2ExitInitializationMode", v->name,
-                          value[k], v->unit_suffix);
+            return refuse_real(instance, vr[k], value[k], "a fixed parameter, set before fmi2ExitInitializationMode");
         if (real_refused(vr[k], value[k], reason, sizeof reason))
-            return refuse(instance, "%s = %.16g%s: %s", v->name, value[k], v->unit_suffix, reason);
+            return refuse_real(instance, vr[k], value[k], reason);
     }
     for (k = 0; k < nvr; k++) data->reals[vr[k]] = value[k];
     return fmi2OK;

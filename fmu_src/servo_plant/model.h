@@ -38,6 +38,10 @@ typedef struct {
  * inputs at the start time, write its outputs into reals; 0, else 1 with a one-line reason. */
 int model_start(Model *model, double reals[], const fmi2Integer integers[], char *message, size_t size);
 
+/* Write "NAME = VALUE UNIT: reason" for the Real of value reference k (its name and unit from
+ * REAL_VARIABLE_TABLE) into message, as model_start refuses; return 1. */
+int model_refuse(char *message, size_t size, size_t k, double value, const char *reason);
+
 /* The sub-steps a communication step of step seconds takes (refused above MAX_SUBSTEPS). */
 double model_substeps(const Model *model, double step);
 

@@ -127,7 +127,8 @@ class DrivetrainParameters:
         linear = self.kind in LINEAR_KINDS
         load_key, other = ("load.mass", "load.inertia") if linear else ("load.inertia", "load.mass")
         if self.get(other) != 0.0:
-            raise InputError(other, self.get(other), f"not used with a {self.kind}: set {load_key}")
+            axis = "linear axis" if linear else "gear"
+            raise InputError(other, self.get(other), f"not used with a {axis}: set {load_key}")
         if self.get("dc_bus.external") not in (0.0, 1.0):
             raise InputError(
                 "dc_bus.external",
