@@ -137,6 +137,34 @@ def fmus(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return folder
 
 
+def periodic_capacitor(
+    energies: np.ndarray, capacity: float, most: int = 100_000
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The capacitor's periodic cycle found the long way: cycle after cycle from empty until one
+    ends exactly where it began (J per piece, > 0 drawn from the capacitor, < 0 returned to it):
+    ``(grid, chopper, level before)`` per piece, J."""
+    stored = 0.0
+    for _ in range(most):
+        start, grid, chopper, before = stored, [], [], []
+        for energy in energies:
+            before.append(stored)
+            level = stored - energy
+            grid.append(max(-level, 0.0))
+            chopper.append(max(level - capacity, 0.0))
+            stored = min(max(level, 0.0), capacity)
+        if stored == start:
+            return np.array(grid), np.array(chopper), np.array(before)
+    raise AssertionError(f"no periodic cycle within {most} cycles")
+
+
+def random_capacitor_cycles(seed: int, count: int, pieces: int) -> tuple[np.ndarray, np.ndarray]:
+    """``count`` cycles of ``pieces`` signed energies each (J; a row each), of either overall sign,
+    and a capacity for each (J), from 0.01 to 30 times a piece's typical energy."""
+    rng = np.random.default_rng(seed)
+    energies = rng.normal(size=(count, pieces)) * rng.exponential(size=(count, pieces))
+    return energies, 10.0 ** rng.uniform(-2.0, 1.5, size=count)
+
+
 def scenario_copy(tmp_path: Path, name: str, *replacements: tuple[str, str]) -> Path:
     """A shipped scenario copied to ``tmp_path``, its plant path made absolute, text replaced."""
     text = (ROOT / "scenarios" / f"{name}.toml").read_text().replace("../plants/", f"{PLANTS}/")

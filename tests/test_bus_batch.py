@@ -17,6 +17,7 @@ from numpy.polynomial import Chebyshev, Polynomial
 from numpy.polynomial import chebyshev as cheb
 from scipy.optimize import brentq
 
+from conftest import periodic_capacitor, random_capacitor_cycles
 from servo_energy.bus_batch import _crossing, _degrees, _largest_where, _real_roots, _scan
 from servo_energy.bus_cycle import NODES
 
@@ -176,3 +177,19 @@ def test_the_scan_runs_cycle_after_cycle_until_every_schedule_has_settled() -> N
         assert chopper == pytest.approx([0.1, 0.0][: len(rows)], rel=1e-12, abs=0.0)
         assert start == pytest.approx([2.1, 0.2][: len(rows)], rel=1e-12, abs=0.0)
         assert before == pytest.approx(np.array([[2.1, 3.0], [0.2, 0.0]])[rows], rel=1e-12, abs=1e-15)
+
+
+@pytest.mark.parametrize("pieces", [2, 4, 7])
+def test_the_scan_is_the_periodic_cycle_of_each_schedule(pieces: int) -> None:
+    """200 random cycles (either overall sign) scanned side by side, each on its own capacitor:
+    each one's grid and chopper energy, its level at the cycle's start and before each piece are
+    those of the cycle that repeats itself exactly, found cycle after cycle from empty."""
+    energies, capacities = random_capacitor_cycles(100 + pieces, 200, pieces)
+    for energy, capacity in zip(energies, capacities, strict=True):
+        grid, chopper, start, before = _scan(energy[None, :], float(capacity))
+        expected_grid, expected_chopper, expected_before = periodic_capacitor(energy, float(capacity))
+        scale = float(np.sum(np.abs(energy)))
+        assert abs(grid[0] - np.sum(expected_grid)) <= 1e-12 * scale
+        assert abs(chopper[0] - np.sum(expected_chopper)) <= 1e-12 * scale
+        assert abs(start[0] - expected_before[0]) <= 1e-12 * scale
+        assert np.max(np.abs(before[0] - expected_before)) <= 1e-12 * scale

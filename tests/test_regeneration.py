@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import fresh
+from conftest import fresh, periodic_capacitor, random_capacitor_cycles
 from servo_energy._types import Real
 from servo_energy.errors import InputError
 from servo_energy.laws import Move, get_law
@@ -97,6 +97,30 @@ def test_a_bus_that_regenerates_first_is_scanned_until_it_fills() -> None:
     cycle = cycle_of([-10.0, 5.0])
     assert [float(x) for x in cycle.bus(IDEAL_BUS)] == pytest.approx([0.0, 5.0], abs=1e-12)
     assert [float(x) for x in cycle.bus(IDEAL_BUS, 8)] == pytest.approx([0.0, 5.0 / 8.0], abs=1e-12)
+
+
+def test_a_bus_that_needs_hundreds_of_round_trips_from_empty_is_taken_in_its_steady_state() -> None:
+    """-10 J regenerated, then 5 J drawn, on 1000 J of capacity: from empty it takes 199 round
+    trips to fill.  The steady state is the trip from full: nothing drawn, 5 J burnt."""
+    grid, chopper = cycle_of([-10.0, 5.0]).bus(BusModel(inverter_efficiency=1.0, storable_energy=1000.0))
+    assert (float(grid), float(chopper)) == pytest.approx((0.0, 5.0), abs=1e-12)
+
+
+@pytest.mark.parametrize("pieces", [2, 3, 5, 9])
+def test_the_bus_steady_state_is_the_periodic_round_trip(pieces: int) -> None:
+    """200 random round trips side by side (either overall sign), each on its own capacitor and
+    inverter efficiency: each piece's grid and chopper energy is that of the round trip that
+    repeats itself exactly, found cycle after cycle from empty (some take hundreds)."""
+    energies, capacities = random_capacitor_cycles(pieces, 200, pieces)
+    efficiencies = np.random.default_rng(pieces).uniform(0.6, 1.0, size=len(energies))
+    for energy, capacity, eta in zip(energies, capacities, efficiencies, strict=True):
+        bus = BusModel(inverter_efficiency=float(eta), storable_energy=float(capacity))
+        grid, chopper = cycle_of(list(energy)).bus_pieces(bus)
+        dc_side = np.where(energy > 0.0, energy / eta, energy * eta)
+        expected_grid, expected_chopper, _ = periodic_capacitor(dc_side, float(capacity))
+        scale = float(np.sum(np.abs(dc_side)))
+        assert np.max(np.abs(grid - expected_grid)) <= 1e-12 * scale
+        assert np.max(np.abs(chopper - expected_chopper)) <= 1e-12 * scale
 
 
 def test_a_sweep_of_buses_is_priced_round_trip_by_round_trip() -> None:

@@ -20,8 +20,9 @@ interpolant on ``NODES`` first-kind nodes, halved until its last coefficients fa
 trigonometric terms and the optimal law's ``sinh``) or to the rounding noise of ``P`` itself
 (:func:`unconverged`).  Its real roots (companion-matrix eigenvalues) cut it into pieces of one
 sign, integrated by the interpolant's antiderivative; the capacitor's level is a running sum over
-those pieces, clipped at empty and full, and the instants it empties or fills are roots of the
-antiderivative (safeguarded Newton).  The peak grid power is
+those pieces, clipped at empty and full (its second cycle from
+:func:`~servo_energy.regeneration.steady_start` is the periodic steady state), and the instants
+it empties or fills are roots of the antiderivative (safeguarded Newton).  The peak grid power is
 the interpolant's largest value where the rectifier supplies.
 """
 
@@ -40,7 +41,7 @@ from .machine import MachineBus
 from .machine_cycle import MachineCycle, Schedule
 from .piecewise import holding_torque, piece_bounds, resting_power, torque_along
 from .plant import AxisModel
-from .regeneration import BUS_SCAN_ROUND_TRIPS
+from .regeneration import steady_start
 
 __all__ = [
     "AxisEnergy",
@@ -529,19 +530,9 @@ def evaluate(
             drawn - returned, returned, 0.0, load, 0.0, 0.0, peak / eta, 0.0, axis_energies, np.array(ends), 1
         )
     capacity = bus.storable_energy
-    trips = cycles or BUS_SCAN_ROUND_TRIPS
-    start = stored = 0.0
-    totals = _Pass()
-    for trip in range(trips):
-        start = stored
-        result, stored, levels = _scan(power, pieces, capacity, stored)
-        totals.grid += result.grid
-        totals.chopper += result.chopper
-        totals.peak_grid = max(totals.peak_grid, result.peak_grid)
-        totals.peak_chopper = max(totals.peak_chopper, result.peak_chopper)
-        if cycles is None and trip > 0 and abs(stored - start) <= 1e-12 * max(capacity, 1.0):
-            break
-    if cycles is None:
+    if cycles is None:  # the second cycle from steady_start is the steady state (see it)
+        start = _scan(power, pieces, capacity, float(steady_start(load, capacity)))[1]
+        result, stored, levels = _scan(power, pieces, capacity, start)
         return BusCycle(
             result.grid,
             0.0,
@@ -555,6 +546,13 @@ def evaluate(
             np.array(levels),
             1,
         )
+    stored, totals = 0.0, _Pass()
+    for _ in range(cycles):
+        result, stored, levels = _scan(power, pieces, capacity, stored)
+        totals.grid += result.grid
+        totals.chopper += result.chopper
+        totals.peak_grid = max(totals.peak_grid, result.peak_grid)
+        totals.peak_chopper = max(totals.peak_chopper, result.peak_chopper)
     return BusCycle(
         totals.grid / cycles,
         0.0,

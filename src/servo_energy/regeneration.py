@@ -34,7 +34,6 @@ from .piecewise import consumed_energy, holding_torque, move_profile, regenerate
 from .plant import AxisModel
 
 __all__ = [
-    "BUS_SCAN_ROUND_TRIPS",
     "DEFAULT_BUS",
     "NET",
     "POLICIES",
@@ -42,14 +41,40 @@ __all__ = [
     "CycleEnergy",
     "Policy",
     "cycle_energy",
+    "steady_start",
 ]
 
 PolicyName = Literal["net", "consumed", "efficiency", "bus"]
 POLICIES: tuple[PolicyName, ...] = ("net", "consumed", "efficiency", "bus")
 
-BUS_SCAN_ROUND_TRIPS = 64
-"""Round trips scanned at most to reach the bus's periodic steady state (it is reached as soon
-as the capacitor empties or fills within a round trip, which is usually the first or second)."""
+
+def steady_start(load: FloatArray | float, capacity: float) -> FloatArray:
+    """The capacitor's level (J) from which the *second* cycle is the periodic steady state: empty
+    where a cycle's pieces draw at least what they return (``load = sum of p_k dt >= 0``, J), full
+    where they return more.  Elementwise.
+
+    Why: let ``L0(t)`` be the level over a cycle from empty and ``L1(t)`` over the next one, from
+    ``L0``'s end ``s1 >= 0``.  Clipping at 0 and ``capacity`` keeps ``L1 >= L0`` and lets the
+    end level of a cycle rise with its start, so the second cycle ends at ``s2 >= s1``.  Were
+    ``L1`` never empty, it would end at ``s1 - load - chopper < s1`` (for ``load > 0``; for
+    ``load = 0`` at ``s1`` with nothing burnt).  So ``L1`` empties at some instant, where ``0 <=
+    L0 <= L1 = 0``: from there on the two cycles are the same, and the second ends where it
+    began.  From full, for ``load < 0``, the same with the roles of empty and full exchanged."""
+    return np.where(np.asarray(load) < 0.0, capacity, 0.0)
+
+
+def _bus_round_trip(
+    drawn_all: FloatArray, returned_all: FloatArray, capacity: float, stored: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """One round trip of the capacitor from ``stored`` J, the DC side's pieces drawn and returned
+    (J, both >= 0): each piece's grid and chopper energy, J, and the level at the end, J."""
+    grid, chopper = np.zeros(np.shape(drawn_all)), np.zeros(np.shape(drawn_all))
+    for k, (drawn, returned) in enumerate(zip(drawn_all, returned_all, strict=True)):
+        used = np.minimum(stored, drawn)  # motoring: the capacitor first, then the grid
+        kept = np.minimum(capacity - stored + used, returned)  # generating: up to full
+        grid[k], chopper[k] = drawn - used, returned - kept
+        stored = stored - used + kept
+    return grid, chopper, stored
 
 
 @dataclass(frozen=True)
@@ -164,25 +189,19 @@ class CycleEnergy:
         """``(grid, chopper)`` energy of each piece, J: in the steady state, or the mean over
         ``round_trips`` round trips from an empty capacitor."""
         eta, capacity = bus.inverter_efficiency, bus.storable_energy
-        stored = np.zeros(np.shape(self.pieces)[1:])
         drawn_all = np.maximum(self.pieces, 0.0) / eta
         returned_all = np.maximum(-self.pieces, 0.0) * eta
-        trips = round_trips or BUS_SCAN_ROUND_TRIPS
+        if round_trips is None:
+            start = steady_start(np.sum(drawn_all - returned_all, axis=0), capacity)
+            first = _bus_round_trip(drawn_all, returned_all, capacity, start)[2]
+            grid, chopper, _ = _bus_round_trip(drawn_all, returned_all, capacity, first)
+            return grid, chopper
+        stored = np.zeros(np.shape(self.pieces)[1:])
         grid_sum, chopper_sum = np.zeros(np.shape(self.pieces)), np.zeros(np.shape(self.pieces))
-        grid, chopper = np.zeros(np.shape(self.pieces)), np.zeros(np.shape(self.pieces))
-        for trip in range(trips):
-            start = stored
-            for k, (drawn, returned) in enumerate(zip(drawn_all, returned_all, strict=True)):
-                used = np.minimum(stored, drawn)  # motoring: the capacitor first, then the grid
-                kept = np.minimum(capacity - stored + used, returned)  # generating: up to full
-                grid[k], chopper[k] = drawn - used, returned - kept
-                stored = stored - used + kept
+        for _ in range(round_trips):
+            grid, chopper, stored = _bus_round_trip(drawn_all, returned_all, capacity, stored)
             grid_sum += grid
             chopper_sum += chopper
-            if round_trips is None and trip > 0 and np.all(np.abs(stored - start) <= 1e-12 * capacity):
-                break
-        if round_trips is None:
-            return grid, chopper
         return grid_sum / round_trips, chopper_sum / round_trips
 
     def bus(self, bus: BusModel, round_trips: int | None = None) -> tuple[FloatArray, FloatArray]:
