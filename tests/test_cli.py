@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 import json
+import os
+import pty
 import shutil
+import subprocess
 import zipfile
 from pathlib import Path
 
 import pytest
 
-from conftest import PLANTS, ROOT, cli
+from conftest import PLANTS, ROOT, cli, run_command, scenario_copy
+from servo_energy.cli import _scenario_after_rerun
 
 AXIS = str(PLANTS / "cartesian_axis.toml")
 KEYS = {
@@ -170,10 +174,15 @@ def test_examples_copies_every_shipped_file_once_and_never_overwrites(tmp_path: 
         assert sorted(p.name for p in (tmp_path / folder).iterdir()) == listing[folder]
         for name in listing[folder]:
             assert (tmp_path / folder / name).read_bytes() == (ROOT / folder / name).read_bytes()
-    (tmp_path / "scenarios" / listing["scenarios"][0]).write_text("# my edit\n")
+    edited = tmp_path / "scenarios" / listing["scenarios"][0]
+    edited.write_text("# my edit\n")
+    for copy in (tmp_path / folder / name for folder in ("plants", "scenarios") for name in listing[folder]):
+        if copy != edited:
+            copy.unlink()
     again = cli("examples", "--copy", str(tmp_path))
-    assert again.returncode == 2 and "would overwrite" in again.stderr
-    assert (tmp_path / "scenarios" / listing["scenarios"][0]).read_text() == "# my edit\n"
+    assert again.returncode == 2 and f"would overwrite {edited}" in again.stderr
+    assert edited.read_text() == "# my edit\n"
+    assert [p for p in tmp_path.rglob("*") if p.is_file()] == [edited]  # nothing else copied
 
 
 def test_a_command_names_the_fmus_it_rebuilt(fmus: Path, tmp_path: Path) -> None:
@@ -192,3 +201,69 @@ def test_a_command_names_the_fmus_it_rebuilt(fmus: Path, tmp_path: Path) -> None
     quiet = cli(*export, "--json")
     assert (quiet.returncode, quiet.stderr) == (0, "")
     assert zipfile.is_zipfile(folder / "belt" / "ServoPlant.fmu")
+
+
+@pytest.mark.parametrize(
+    ("words", "taken"),
+    [
+        (["spawn"], None),
+        (["spawn", "sweep"], "sweep"),
+        (["save", "x.rrd"], None),
+        (["save", "x.rrd", "sweep"], "sweep"),
+        (["serve"], None),
+        (["serve", "9090"], None),
+        (["serve", "sweep"], "sweep"),
+        (["serve", "9090", "sweep"], "sweep"),
+    ],
+)
+def test_the_scenario_rerun_took_as_its_last_word(words: list[str], taken: str | None) -> None:
+    assert _scenario_after_rerun(words) == taken
+
+
+def test_run_takes_its_scenario_after_rerun_and_refuses_none(fmus: Path, tmp_path: Path) -> None:
+    """``run --rerun save X.rrd SCENARIO`` (``--rerun`` takes every word after it) runs the
+    scenario; ``run`` with no scenario, or only ``--rerun``'s own words, is refused by name."""
+    small = scenario_copy(tmp_path, "bench_planetary_test_t1", ("stop = 1.5", "stop = 0.6"))
+    rrd = tmp_path / "sweep.rrd"
+    done = cli(
+        "run", "--round-trips", "1", "--fmus", str(fmus), "--rerun", "save", str(rrd), str(small), "--json"
+    )
+    assert done.returncode == 0, done.stderr
+    assert len(json.loads(done.stdout)["points"]) == 3 and rrd.stat().st_size > 0
+    for words in ([], ["--rerun", "save", str(tmp_path / "none.rrd")]):
+        refused = cli("run", "--fmus", str(fmus), *words)
+        assert refused.returncode == 2
+        assert refused.stderr == (
+            "servo-energy: error: scenario = None: required: a scenario file or the name of a shipped one\n"
+        )
+        assert not (tmp_path / "none.rrd").exists()
+
+
+def test_design_requires_its_baseline() -> None:
+    done = cli("design", AXIS, "--distance", "0.25", "--vary", "load.mass=20:200:10", "--T", "0.3:3:20")
+    assert done.returncode == 2 and "the following arguments are required: --baseline" in done.stderr
+
+
+@pytest.mark.parametrize("json_output", [False, True])
+def test_a_sweep_draws_its_progress_on_a_terminal_unless_json(
+    fmus: Path, tmp_path: Path, json_output: bool
+) -> None:
+    """Standard error a terminal: the bar ends full, ``3/3 points``; with ``--json`` nothing is
+    drawn (the JSON goes to standard output, which a program reads)."""
+    small = scenario_copy(tmp_path, "bench_planetary_test_t1", ("stop = 1.5", "stop = 0.6"))
+    leader, follower = pty.openpty()
+    command = run_command(small, fmus, *(["--json"] if json_output else []))
+    with subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=follower) as process:
+        os.close(follower)
+        drawn = b""
+        while True:
+            try:
+                chunk = os.read(leader, 4096)
+            except OSError:  # the terminal closed: the process has ended
+                break
+            if not chunk:
+                break
+            drawn += chunk
+        assert process.wait(timeout=600) == 0, drawn
+    os.close(leader)
+    assert (b"[####################] 3/3 points" in drawn) is not json_output, drawn

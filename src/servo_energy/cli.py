@@ -392,8 +392,7 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
     from .sweep import run_scenario
 
     if args.scenario is None:  # "--rerun save x.rrd SCENARIO": --rerun took the scenario too
-        most = 1 if args.rerun and args.rerun[0] == "spawn" else 2
-        if not (args.rerun and len(args.rerun) > most):
+        if not args.rerun or _scenario_after_rerun(args.rerun) is None:
             raise InputError("scenario", None, "required: a scenario file or the name of a shipped one")
         args.scenario = Path(args.rerun.pop())
     if _is_machine_cycle(args.scenario):
@@ -533,6 +532,16 @@ def _viewer(args: argparse.Namespace, scenario: Scenario) -> RerunStream | None:
 
     mode, path, port = _rerun_target(args.rerun)
     return RerunStream(scenario, mode, path, args.viz, announce=not args.json, web_port=port, host=args.host)
+
+
+def _scenario_after_rerun(words: list[str]) -> str | None:
+    """The scenario ``--rerun`` took as its last word (``spawn SCENARIO``, ``save PATH.rrd
+    SCENARIO``, ``serve [WEB_PORT] SCENARIO``), or None where every word is the mode's own."""
+    mode, *rest = words
+    own = 0 if mode == "spawn" else 1  # save's PATH.rrd, serve's WEB_PORT
+    if mode == "serve" and not (rest and rest[0].isdigit()):
+        own = 0  # served on the default port
+    return rest[-1] if len(rest) > own else None
 
 
 def _rerun_target(words: list[str]) -> tuple[str, Path | None, int]:
