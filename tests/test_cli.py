@@ -7,6 +7,7 @@ import os
 import pty
 import shutil
 import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -244,15 +245,9 @@ def test_design_requires_its_baseline() -> None:
     assert done.returncode == 2 and "the following arguments are required: --baseline" in done.stderr
 
 
-@pytest.mark.parametrize("json_output", [False, True])
-def test_a_sweep_draws_its_progress_on_a_terminal_unless_json(
-    fmus: Path, tmp_path: Path, json_output: bool
-) -> None:
-    """Standard error a terminal: the bar ends full, ``3/3 points``; with ``--json`` nothing is
-    drawn (the JSON goes to standard output, which a program reads)."""
-    small = scenario_copy(tmp_path, "bench_planetary_test_t1", ("stop = 1.5", "stop = 0.6"))
+def on_a_terminal(command: list[str]) -> bytes:
+    """What ``command`` writes to standard error when that is a terminal (a pty); it must succeed."""
     leader, follower = pty.openpty()
-    command = run_command(small, fmus, *(["--json"] if json_output else []))
     with subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=follower) as process:
         os.close(follower)
         drawn = b""
@@ -266,4 +261,59 @@ def test_a_sweep_draws_its_progress_on_a_terminal_unless_json(
             drawn += chunk
         assert process.wait(timeout=600) == 0, drawn
     os.close(leader)
-    assert (b"[####################] 3/3 points" in drawn) is not json_output, drawn
+    return drawn
+
+
+FULL_BAR = b"[####################] 3/3 points"
+
+
+@pytest.mark.parametrize("json_output", [False, True])
+def test_a_sweep_draws_its_progress_on_a_terminal_unless_json(
+    fmus: Path, tmp_path: Path, json_output: bool
+) -> None:
+    """Standard error a terminal: the bar ends full, ``3/3 points``; with ``--json`` nothing is
+    drawn (the JSON goes to standard output, which a program reads)."""
+    small = scenario_copy(tmp_path, "bench_planetary_test_t1", ("stop = 1.5", "stop = 0.6"))
+    drawn = on_a_terminal(run_command(small, fmus, *(["--json"] if json_output else [])))
+    assert (FULL_BAR in drawn) is not json_output, drawn
+
+
+def test_a_resumed_sweep_counts_its_kept_points_on_the_bar(fmus: Path, tmp_path: Path) -> None:
+    """Every point finished before: the resumed run keeps all 3 and its bar is full at once."""
+    small = scenario_copy(tmp_path, "bench_planetary_test_t1", ("stop = 1.5", "stop = 0.6"))
+    out = str(tmp_path / "out")
+    first = subprocess.run(run_command(small, fmus, "--out", out, "--json"), capture_output=True, timeout=600)
+    assert first.returncode == 0, first.stderr
+    drawn = on_a_terminal(run_command(small, fmus, "--out", out, "--resume"))
+    assert f"kept 3 finished points from {out}".encode() in drawn and FULL_BAR in drawn, drawn
+
+
+def test_a_dwell_may_be_zero_but_not_negative() -> None:
+    move = ("energy", AXIS, "--profile", "trapezoidal", "--distance", "0.25", "--T", "1.0", "--t1", "0.3")
+    assert json_of(*move, "--dwell", "0") == json_of(*move)  # the default: no dwell
+    refused = cli(*move, "--dwell", "-0.1")
+    assert refused.returncode == 2 and "--dwell: '-0.1': must be a finite number >= 0" in refused.stderr
+
+
+def test_round_trips_go_up_to_10000() -> None:
+    """The bound ``docs/scenarios.md`` gives: 10 000 passes (the missing scenario is what is
+    refused), 10 001 is refused naming the bound."""
+    most = cli("run", "missing.toml", "--round-trips", "10000")
+    assert most.returncode == 2 and "cannot be read" in most.stderr and "--round-trips" not in most.stderr
+    more = cli("run", "missing.toml", "--round-trips", "10001")
+    assert (
+        more.returncode == 2
+        and "argument --round-trips: '10001': must be a whole number from 1 to 10000" in more.stderr
+    )
+
+
+@pytest.mark.parametrize("words", [["examples"], ["examples", "--json"]])
+def test_a_reader_that_stops_early_ends_the_command_quietly(words: list[str]) -> None:
+    """``servo-energy examples | head``, the reader gone before anything is written: exit status
+    0 and nothing on standard error (no traceback, no "Exception ignored")."""
+    command = [sys.executable, "-m", "servo_energy", *words]
+    with subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT) as process:
+        assert process.stdout is not None and process.stderr is not None
+        process.stdout.close()
+        error = process.stderr.read()
+        assert (process.wait(timeout=120), error) == (0, b"")

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import csv
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -76,9 +74,6 @@ def test_unknown_keys_and_laws_are_refused() -> None:
 
 def test_design_command_writes_csv_and_parquet(tmp_path: Path) -> None:
     base = [
-        sys.executable,
-        "-m",
-        "servo_energy",
         "design",
         str(PLANTS / "cartesian_axis.toml"),
         "--distance",
@@ -94,11 +89,12 @@ def test_design_command_writes_csv_and_parquet(tmp_path: Path) -> None:
     ]
     for suffix in (".csv", ".parquet"):
         target = tmp_path / f"design{suffix}"
-        done = subprocess.run(
-            [*base, "-o", str(target), "--json"], capture_output=True, text=True, timeout=120
-        )
+        done = cli(*base, "-o", str(target), "--json")
         assert done.returncode == 0, done.stderr
         assert target.is_file()
+    third = tmp_path / "third.csv"  # the ramp laws' t1/T by default: 1/3
+    assert cli(*base, "--t1-ratio", repr(1.0 / 3.0), "-o", str(third)).returncode == 0
+    assert third.read_bytes() == (tmp_path / "design.csv").read_bytes()
     with (tmp_path / "design.csv").open() as handle:
         rows = list(csv.DictReader(handle))
     assert len(rows) == 20 and {r["standard_profile"] for r in rows} <= set(PROFILES)
@@ -114,9 +110,7 @@ def test_design_command_writes_csv_and_parquet(tmp_path: Path) -> None:
             if "--baseline" in bad
             else base
         )
-        done = subprocess.run(
-            [*args, *bad, "-o", str(tmp_path / "x.csv")], capture_output=True, text=True, timeout=60
-        )
+        done = cli(*args, *bad, "-o", str(tmp_path / "x.csv"))
         assert done.returncode == 2 and needle in done.stderr
         assert not (tmp_path / "x.csv").exists()
 

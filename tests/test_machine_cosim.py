@@ -311,6 +311,11 @@ def test_run_command_cosimulates_a_machine_cycle(fmus: Path, tmp_path: Path) -> 
     assert abs(run["grid_deviation_percent"]) <= 0.5
     assert json.loads((out / "result.json").read_text()) == record
     assert (out / "notes.txt").read_text() == "a user's own file\n"
+    again = subprocess.run(
+        [*command[:-4], "--json"], capture_output=True, text=True, check=False, timeout=600
+    )
+    assert again.returncode == 0, again.stderr  # into the same folder, without a recording
+    assert json.loads(again.stdout) == record == json.loads((out / "result.json").read_text())
     series, static = read(rrd)
     grid = series["/programmed/bus/power/grid"]
     cycle = load_machine_cycle(CYCLE)

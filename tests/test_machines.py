@@ -42,7 +42,6 @@ from servo_energy.bus_cycle import (
     placed_moves,
     timelines,
 )
-from servo_energy.cli import MAX_CAPACITANCES
 from servo_energy.coefficients import round_trip
 from servo_energy.drive.components import DcBus
 from servo_energy.drive.parameters import DEFAULTS, record_values
@@ -1026,11 +1025,11 @@ def test_schedule_varies_the_last_move_unless_told(tmp_path: Path) -> None:
 
 
 def test_schedule_sweeps_as_many_capacitances_as_allowed() -> None:
-    """``--capacitance`` with its most values, 100, from 0.1 mF to 0.2 F: a row each, in the order
-    given; each plan's load on the bus (grid - chopper) is the same on every capacitor; a larger
-    one dissipates no more in the chopper, and none from where the plan needs no chopper.  A 101st
-    is refused, naming the bound."""
-    capacitances = [1e-4 * 1.08**k for k in range(MAX_CAPACITANCES)]
+    """``--capacitance`` with its most values, 100 (its help says so), from 0.1 mF to 0.2 F: a row
+    each, in the order given; each plan's load on the bus (grid - chopper) is the same on every
+    capacitor; a larger one dissipates no more in the chopper, and none from where the plan needs
+    no chopper.  A 101st is refused, naming the bound."""
+    capacitances = [1e-4 * 1.08**k for k in range(100)]
     listed = ",".join(repr(c) for c in capacitances)
     done = cli("schedule", "gantry_pick_place", "--schedules", "16", "--capacitance", listed, "--json")
     assert done.returncode == 0, done.stderr
@@ -1045,7 +1044,7 @@ def test_schedule_sweeps_as_many_capacitances_as_allowed() -> None:
         assert np.all(chopper[np.array(capacitances) >= free * (1 + 1e-9)] <= 1e-9), plan
     more = cli("schedule", "gantry_pick_place", "--capacitance", f"{listed},0.3")
     assert more.returncode == 2
-    assert more.stderr.strip().endswith(f"must list 1 to {MAX_CAPACITANCES} capacitances"), more.stderr
+    assert more.stderr.strip().endswith("must list 1 to 100 capacitances"), more.stderr
 
 
 @pytest.mark.parametrize(

@@ -246,8 +246,8 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument(
         "--capacitance",
         metavar="C1,C2,...",
-        help="also every plan on the same bus with these capacitances, F, and the least one that needs "
-        "no chopper",
+        help="also every plan on the same bus with these capacitances, F (at most "
+        f"{MAX_CAPACITANCES}), and the least one that needs no chopper",
     )
     plan.add_argument("--plot", type=Path, help="draw grid energy against one move's start to this PNG")
     plan.add_argument(
