@@ -99,6 +99,14 @@ def test_a_bus_that_regenerates_first_is_scanned_until_it_fills() -> None:
     assert [float(x) for x in cycle.bus(IDEAL_BUS, 8)] == pytest.approx([0.0, 5.0 / 8.0], abs=1e-12)
 
 
+def test_the_mean_of_round_trips_from_empty_counts_the_grid_of_each() -> None:
+    """5 J drawn, then 3 J regenerated: from empty the first trip takes all 5 J from the grid, each
+    later one 2 J (the 3 J stored go first): 9 J over 3 trips, 3 J each; the steady state 2 J."""
+    cycle = cycle_of([5.0, -3.0])
+    assert [float(x) for x in cycle.bus(IDEAL_BUS, 3)] == pytest.approx([3.0, 0.0], abs=1e-12)
+    assert [float(x) for x in cycle.bus(IDEAL_BUS)] == pytest.approx([2.0, 0.0], abs=1e-12)
+
+
 def test_a_bus_that_needs_hundreds_of_round_trips_from_empty_is_taken_in_its_steady_state() -> None:
     """-10 J regenerated, then 5 J drawn, on 1000 J of capacity: from empty it takes 199 round
     trips to fill.  The steady state is the trip from full: nothing drawn, 5 J burnt."""
