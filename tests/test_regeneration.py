@@ -101,9 +101,9 @@ def test_a_bus_that_regenerates_first_is_scanned_until_it_fills() -> None:
 
 def test_the_mean_of_round_trips_from_empty_counts_the_grid_of_each() -> None:
     """5 J drawn, then 3 J regenerated: from empty the first trip takes all 5 J from the grid, each
-    later one 2 J (the 3 J stored go first): 9 J over 3 trips, 3 J each; the steady state 2 J."""
+    later one 2 J (the 3 J stored go first): 11 J over 4 trips, 2.75 J each; the steady state 2 J."""
     cycle = cycle_of([5.0, -3.0])
-    assert [float(x) for x in cycle.bus(IDEAL_BUS, 3)] == pytest.approx([3.0, 0.0], abs=1e-12)
+    assert [float(x) for x in cycle.bus(IDEAL_BUS, 4)] == pytest.approx([2.75, 0.0], abs=1e-12)
     assert [float(x) for x in cycle.bus(IDEAL_BUS)] == pytest.approx([2.0, 0.0], abs=1e-12)
 
 
