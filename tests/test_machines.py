@@ -195,6 +195,7 @@ def test_bus_closed_form_equals_a_fine_simulation(seed: int, capacitance: float)
         assert nearest[1] == level and nearest[0] == pytest.approx(instant, abs=2e-6)
     assert len(events) > 0 or capacitance > 1e-3
     assert exact.returned == 0.0  # a rectifier
+    assert exact.cycles == 1 and exact.stored_end == exact.stored  # one cycle, periodic: bit for bit
     # every empty and fill instant is recorded, so between two levels strictly inside (0, E_max)
     # the capacitor changed by what the inverters took, -int P dt: the levels' times are theirs
     times = exact.levels[:, 0]
