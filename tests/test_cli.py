@@ -231,6 +231,9 @@ def test_run_takes_its_scenario_after_rerun_and_refuses_none(fmus: Path, tmp_pat
     )
     assert done.returncode == 0, done.stderr
     assert len(json.loads(done.stdout)["points"]) == 3 and rrd.stat().st_size > 0
+    unknown = cli("run", "--fmus", str(fmus), "--rerun", "film", str(small))
+    assert unknown.returncode == 2
+    assert unknown.stderr == "servo-energy: error: --rerun = 'film': must be spawn, save PATH.rrd or serve\n"
     for words in ([], ["--rerun", "save", str(tmp_path / "none.rrd")]):
         refused = cli("run", "--fmus", str(fmus), *words)
         assert refused.returncode == 2

@@ -537,7 +537,10 @@ def _viewer(args: argparse.Namespace, scenario: Scenario) -> RerunStream | None:
 def _scenario_after_rerun(words: list[str]) -> str | None:
     """The scenario ``--rerun`` took as its last word (``spawn SCENARIO``, ``save PATH.rrd
     SCENARIO``, ``serve [WEB_PORT] SCENARIO``), or None where every word is the mode's own."""
+    from .rerun_log import check_mode
+
     mode, *rest = words
+    check_mode(mode)
     own = 0 if mode == "spawn" else 1  # save's PATH.rrd, serve's WEB_PORT
     if mode == "serve" and not (rest and rest[0].isdigit()):
         own = 0  # served on the default port

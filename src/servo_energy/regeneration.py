@@ -55,11 +55,12 @@ def steady_start(load: FloatArray | float, capacity: float) -> FloatArray:
 
     Why: let ``L0(t)`` be the level over a cycle from empty and ``L1(t)`` over the next one, from
     ``L0``'s end ``s1 >= 0``.  Clipping at 0 and ``capacity`` keeps ``L1 >= L0`` and lets the
-    end level of a cycle rise with its start, so the second cycle ends at ``s2 >= s1``.  Were
-    ``L1`` never empty, it would end at ``s1 - load - chopper < s1`` (for ``load > 0``; for
-    ``load = 0`` at ``s1`` with nothing burnt).  So ``L1`` empties at some instant, where ``0 <=
-    L0 <= L1 = 0``: from there on the two cycles are the same, and the second ends where it
-    began.  From full, for ``load < 0``, the same with the roles of empty and full exchanged."""
+    end level of a cycle rise with its start, so the second cycle ends at ``s2 >= s1``.  If
+    ``L1`` empties at some instant, there ``0 <= L0 <= L1 = 0``: from then on the two cycles are
+    the same, and the second ends at ``s1``, where it began.  If it never empties, it draws
+    nothing from the grid and ends at ``s2 = s1 - load - chopper``, which ``s2 >= s1`` allows
+    only with ``load = 0`` and nothing burnt: again where it began.  From full, for ``load < 0``,
+    the same with empty and full exchanged."""
     return np.where(np.asarray(load) < 0.0, capacity, 0.0)
 
 

@@ -35,7 +35,9 @@ from .shipped import folder
 from .sweep import PointResult
 
 __all__ = [
+    "MODES",
     "SIGNALS",
+    "check_mode",
     "entity",
     "finish",
     "load_blueprint",
@@ -45,6 +47,16 @@ __all__ = [
     "serve_until_stopped",
     "serve_viewer",
 ]
+
+MODES = ("spawn", "save", "serve")
+"""Where a recording goes: a spawned viewer, a .rrd file, a served web viewer."""
+
+
+def check_mode(mode: str) -> None:
+    """Refuse a recording ``mode`` other than :data:`MODES`, naming ``--rerun``."""
+    if mode not in MODES:
+        raise InputError("--rerun", mode, "must be spawn, save PATH.rrd or serve")
+
 
 # (group, name, trace signal, colour): /<point>/<group>/<name>
 SIGNALS: tuple[tuple[str, str, str, tuple[int, int, int]], ...] = (
@@ -193,6 +205,7 @@ def open_recording(
     :func:`viewer_url`); the server process is returned so that the caller stops it.
     Spawned: fails at once, with a hint, where there is no display.
     """
+    check_mode(mode)
     recording = rr.RecordingStream(application)
     server = None
     if mode == "spawn":
@@ -206,11 +219,9 @@ def open_recording(
             raise InputError("--rerun save", str(path), "needs a file name ending in .rrd")
         path.parent.mkdir(parents=True, exist_ok=True)
         recording.save(path)
-    elif mode == "serve":
+    else:  # serve
         server = serve_viewer(host, web_port)
         recording.connect_grpc(f"rerun+http://{_reachable(host)}:{web_port + 1}/proxy")
-    else:
-        raise InputError("--rerun", mode, "must be spawn, save PATH.rrd or serve")
     return recording, server
 
 
