@@ -163,15 +163,14 @@ def test_a_stationary_point_counts_only_inside_its_piece(lo: float, hi: float, e
         assert found[0] == pytest.approx(expected, abs=1e-15)
 
 
-def test_the_scan_runs_cycle_after_cycle_until_every_schedule_has_settled() -> None:
+def test_each_schedule_is_scanned_to_its_own_steady_state() -> None:
     """Two schedules' pieces (J; > 0 taken from the capacitor, < 0 returned to it) on a 3 J
-    capacitor, from empty. The first returns 1 J and takes 0.9 J: it gains 0.1 J a cycle until the
-    return fills it, about 20 cycles on, then starts each cycle at 3 - 0.9 = 2.1 J and burns
-    0.1 J. The second takes 0.5 J and returns 0.2 J: settled from its second cycle, at 0.2 J with
-    0.3 J from the grid. (A passive machine's cycle settles by its second period; a cycle
-    returning more than it takes needs an external source, and shows whether the scan waits for
-    the slowest.)"""
-    for rows in ([0, 1], [0]):  # the second: every schedule still changing after its second cycle
+    capacitor. The first returns 1 J and takes 0.9 J: from empty it would gain 0.1 J a cycle until
+    the return fills it, about 20 cycles on; its steady state starts each cycle at 3 - 0.9 = 2.1 J
+    and burns 0.1 J. The second takes 0.5 J and returns 0.2 J: settled from its second cycle, at
+    0.2 J with 0.3 J from the grid. (A cycle returning more than it takes needs an external
+    source: the scan starts it from full.)"""
+    for rows in ([0, 1], [0]):  # each alone and side by side
         grid, chopper, start, before = _scan(np.array([[-1.0, 0.9], [0.5, -0.2]])[rows], 3.0)
         assert grid == pytest.approx([0.0, 0.3][: len(rows)], rel=1e-12, abs=0.0)
         assert chopper == pytest.approx([0.1, 0.0][: len(rows)], rel=1e-12, abs=0.0)

@@ -91,9 +91,9 @@ def test_a_round_trip_splits_into_its_moves_and_its_dwells() -> None:
 
 def test_a_bus_that_regenerates_first_is_scanned_until_it_fills() -> None:
     """-10 J regenerated, then 5 J drawn, 40 J of capacity: from empty each trip ends 5 J fuller
-    (5, 10, ..., 35 after trip 7), so the scan must run on to the trip that fills it: the
-    periodic trip draws nothing and burns 5 J.  The first 8
-    trips burn 5 J in all (only the 8th: 35 + 10 > 40)."""
+    (5, 10, ..., 35 after trip 7) until a return fills it; the periodic trip (the second from
+    full) draws nothing and burns 5 J.  The first 8 trips from empty burn 5 J in all (only the
+    8th: 35 + 10 > 40)."""
     cycle = cycle_of([-10.0, 5.0])
     assert [float(x) for x in cycle.bus(IDEAL_BUS)] == pytest.approx([0.0, 5.0], abs=1e-12)
     assert [float(x) for x in cycle.bus(IDEAL_BUS, 8)] == pytest.approx([0.0, 5.0 / 8.0], abs=1e-12)
