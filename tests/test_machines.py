@@ -50,6 +50,7 @@ from servo_energy.errors import InputError, ScenarioError
 from servo_energy.laws import get_law
 from servo_energy.machine import MachineBus, MachineRecordError, load_machine
 from servo_energy.machine_cycle import MachineCycle, Schedule, load_machine_cycle
+from servo_energy.piecewise import holding_torque, resting_power
 from servo_energy.plant_record import load_plant
 from servo_energy.regeneration import BusModel, cycle_energy
 from servo_energy.scenario import MAX_STEPS
@@ -340,6 +341,20 @@ def test_the_vectorised_closed_form_holds_an_unbalanced_axis_where_each_move_lea
     ``U g cos q``: the holding powers in the order the moves leave it (read backwards they differ)."""
     cycle, schedule = with_unbalanced_axis(2, (-3.0, 1.0, -2.0, 4.0))
     assert_batch_equals_single(cycle, schedule, np.random.default_rng(9), 3)
+
+
+def test_an_axis_without_moves_holds_its_load_at_its_origin() -> None:
+    """An idle axis (no move in the cycle) rests at 0 all period: an unbalanced arm holds
+    ``U g cos 0`` and takes ``R (tau / Kt)^2`` at every instant."""
+    cycle, _ = with_unbalanced_axis(2, (-3.0, 1.0, -2.0, 4.0))
+    spec = cycle.machine.axes[2]
+    axis = spec.model()
+    idle = AxisTimeline("idle", axis, spec.inverter_efficiency, [])
+    torque = float(holding_torque(axis, 0.0))
+    assert idle.hold_torques.tolist() == [torque] and abs(torque) > 1.0
+    expected = float(resting_power(axis, torque))
+    times = np.linspace(0.0, cycle.period, 9)
+    assert idle.motor_power(times) == pytest.approx(np.full(9, expected), rel=1e-15, abs=0.0)
 
 
 def very_viscous_optimal(viscous: float) -> tuple[MachineCycle, Schedule]:
