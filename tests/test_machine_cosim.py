@@ -297,8 +297,9 @@ def test_an_axis_takes_as_many_moves_as_its_planner_and_no_more(fmus: Path) -> N
 
 def test_run_command_cosimulates_a_machine_cycle(fmus: Path, tmp_path: Path) -> None:
     """``run`` of a machine cycle: the JSON, result.json (into an existing folder, whose other
-    files stay), and a Rerun recording read back whose grid power integrates to the co-simulated
-    grid energy and whose axes return to 0."""
+    files stay; run again without a recording into folders not yet made, the same record), and a
+    Rerun recording read back whose grid power integrates to the co-simulated grid energy and
+    whose axes return to 0."""
     out, rrd = tmp_path / "out", tmp_path / "machine.rrd"
     out.mkdir()
     (out / "notes.txt").write_text("a user's own file\n")
@@ -311,11 +312,11 @@ def test_run_command_cosimulates_a_machine_cycle(fmus: Path, tmp_path: Path) -> 
     assert abs(run["grid_deviation_percent"]) <= 0.5
     assert json.loads((out / "result.json").read_text()) == record
     assert (out / "notes.txt").read_text() == "a user's own file\n"
-    again = subprocess.run(
-        [*command[:-4], "--json"], capture_output=True, text=True, check=False, timeout=600
-    )
-    assert again.returncode == 0, again.stderr  # into the same folder, without a recording
-    assert json.loads(again.stdout) == record == json.loads((out / "result.json").read_text())
+    nested = tmp_path / "new" / "nested"  # without a recording, into folders not yet made
+    unrecorded = [*command[:-6], "--out", str(nested), "--json"]
+    again = subprocess.run(unrecorded, capture_output=True, text=True, check=False, timeout=600)
+    assert again.returncode == 0, again.stderr
+    assert json.loads(again.stdout) == record == json.loads((nested / "result.json").read_text())
     series, static = read(rrd)
     grid = series["/programmed/bus/power/grid"]
     cycle = load_machine_cycle(CYCLE)
