@@ -51,7 +51,7 @@ def test_served_sweep_is_drawn_in_headless_chromium(fmus: Path, tmp_path: Path) 
             if "Rerun web viewer listening on" in line:
                 assert "listening on 127.0.0.1 at" in line  # loopback unless --host says otherwise
                 url = line.split(" at ", 1)[1].strip()
-            if "sweep done" in line:
+            if "still serving" in line:
                 break
             assert server.poll() is None, server.stderr.read()
         assert url.startswith(f"http://127.0.0.1:{port}/")

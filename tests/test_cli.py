@@ -5,15 +5,19 @@ from __future__ import annotations
 import json
 import os
 import pty
+import select
 import shutil
+import signal
 import subprocess
 import sys
+import time
 import zipfile
 from pathlib import Path
 
 import pytest
 
 from conftest import PLANTS, ROOT, cli, run_command, scenario_copy
+from ports import free_port_pair
 from servo_energy.cli import _scenario_after_rerun
 
 AXIS = str(PLANTS / "cartesian_axis.toml")
@@ -294,6 +298,7 @@ def test_a_resumed_sweep_counts_its_kept_points_on_the_bar(fmus: Path, tmp_path:
 def test_a_dwell_may_be_zero_but_not_negative() -> None:
     move = ("energy", AXIS, "--profile", "trapezoidal", "--distance", "0.25", "--T", "1.0", "--t1", "0.3")
     assert json_of(*move, "--dwell", "0") == json_of(*move)  # the default: no dwell
+    assert json_of(*move, "--dwell", "0.5")["dwell"] == 0.5
     refused = cli(*move, "--dwell", "-0.1")
     assert refused.returncode == 2 and "--dwell: '-0.1': must be a finite number >= 0" in refused.stderr
 
@@ -320,3 +325,42 @@ def test_a_reader_that_stops_early_ends_the_command_quietly(words: list[str]) ->
         process.stdout.close()
         error = process.stderr.read()
         assert (process.wait(timeout=120), error) == (0, b"")
+
+
+def read_until(fd: int, needle: bytes, seconds: float) -> bytes:
+    """What arrives on the file descriptor ``fd`` until ``needle`` has (or ``seconds`` pass)."""
+    seen, deadline = b"", time.monotonic() + seconds
+    while needle not in seen and time.monotonic() < deadline:
+        if select.select([fd], [], [], 0.5)[0]:
+            chunk = os.read(fd, 4096)
+            if not chunk:
+                break
+            seen += chunk
+    return seen
+
+
+@pytest.mark.parametrize("json_output", [False, True])
+@pytest.mark.parametrize("machine", [False, True])
+def test_a_served_run_says_it_is_still_serving_unless_json(
+    fmus: Path, tmp_path: Path, machine: bool, json_output: bool
+) -> None:
+    """``run --rerun serve`` of a sweep or a machine cycle: once the run is done the viewer goes on
+    serving, which standard error says, except under ``--json`` (the record on standard output,
+    then silence); Ctrl-C, however soon after, stops it with exit status 0."""
+    if machine:
+        command = [sys.executable, "-m", "servo_energy", "run", "gantry_pick_place", "--fmus", str(fmus)]
+    else:
+        small = scenario_copy(tmp_path, "bench_planetary_test_t1", ("stop = 1.5", "stop = 0.6"))
+        command = run_command(small, fmus)
+    command += ["--rerun", "serve", str(free_port_pair()), *(["--json"] if json_output else [])]
+    with subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE) as server:
+        assert server.stdout is not None and server.stderr is not None
+        if json_output:  # the record is printed after the run, then the viewer is served
+            printed = read_until(server.stdout.fileno(), b"\n}\n", 300)
+            assert json.loads(printed)["runs" if machine else "points"]
+            said = read_until(server.stderr.fileno(), b"still serving", 2.0)
+        else:
+            said = read_until(server.stderr.fileno(), b"still serving", 300)
+        server.send_signal(signal.SIGINT)
+        assert server.wait(timeout=120) == 0
+    assert (b"still serving the Rerun web viewer" in said) is not json_output, said

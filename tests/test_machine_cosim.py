@@ -297,9 +297,9 @@ def test_an_axis_takes_as_many_moves_as_its_planner_and_no_more(fmus: Path) -> N
 
 def test_run_command_cosimulates_a_machine_cycle(fmus: Path, tmp_path: Path) -> None:
     """``run`` of a machine cycle: the JSON, result.json (into an existing folder, whose other
-    files stay; run again without a recording into folders not yet made, the same record), and a
-    Rerun recording read back whose grid power integrates to the co-simulated grid energy and
-    whose axes return to 0."""
+    files stay; run again without a recording into folders not yet made, and with neither: the
+    same record), and a Rerun recording read back whose grid power integrates to the
+    co-simulated grid energy and whose axes return to 0."""
     out, rrd = tmp_path / "out", tmp_path / "machine.rrd"
     out.mkdir()
     (out / "notes.txt").write_text("a user's own file\n")
@@ -317,6 +317,9 @@ def test_run_command_cosimulates_a_machine_cycle(fmus: Path, tmp_path: Path) -> 
     again = subprocess.run(unrecorded, capture_output=True, text=True, check=False, timeout=600)
     assert again.returncode == 0, again.stderr
     assert json.loads(again.stdout) == record == json.loads((nested / "result.json").read_text())
+    bare = subprocess.run([*command[:-6], "--json"], capture_output=True, text=True, check=False, timeout=600)
+    assert bare.returncode == 0, bare.stderr  # neither --out nor --rerun
+    assert json.loads(bare.stdout) == record
     series, static = read(rrd)
     grid = series["/programmed/bus/power/grid"]
     cycle = load_machine_cycle(CYCLE)

@@ -1034,10 +1034,24 @@ def test_schedule_command(tmp_path: Path) -> None:
 
 
 def test_schedule_varies_the_last_move_unless_told(tmp_path: Path) -> None:
+    """Without ``--offset`` the figure varies the cycle's last move; one capacitance is a sweep of
+    one row."""
     figure = str(tmp_path / "offset.png")
-    done = cli("schedule", "gantry_pick_place", "--schedules", "16", "--plot", figure, "--json")
+    done = cli(
+        "schedule",
+        "gantry_pick_place",
+        "--schedules",
+        "16",
+        "--plot",
+        figure,
+        "--capacitance",
+        "1e-3",
+        "--json",
+    )
     assert done.returncode == 0, done.stderr
-    assert json.loads(done.stdout)["offset"]["move"] == "z_pick_up"  # the cycle's last of 8 moves
+    record = json.loads(done.stdout)
+    assert record["offset"]["move"] == "z_pick_up"  # the cycle's last of 8 moves
+    assert [row["capacitance_F"] for row in record["capacitance_sweep"][:-1]] == [1e-3]
 
 
 def test_schedule_sweeps_as_many_capacitances_as_allowed() -> None:

@@ -134,6 +134,8 @@ def test_the_viewer_url_names_its_web_port_and_the_proxy_on_the_next(host: str, 
     assert viewer_url(9090) == "http://127.0.0.1:9090/?url=rerun+http://127.0.0.1:9091/proxy"
     assert _rerun_target(["serve"]) == ("serve", None, 9090)
     assert _rerun_target(["save", "a.rrd"]) == ("save", Path("a.rrd"), 9090)
+    for edge in (1024, 65534):  # the ports allowed, both ends (1023 and 65535 are refused)
+        assert _rerun_target(["serve", str(edge)]) == ("serve", None, edge)
 
 
 @pytest.fixture
@@ -183,8 +185,8 @@ def test_serving_until_stopped_returns_when_the_server_ends(servers: list[subpro
 def test_a_served_stream_announces_its_address_and_serves_until_stopped(
     servers: list[subprocess.Popen[bytes]], capfd: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
-    """Served, the stream says where to look as it opens, and that it still serves when the sweep
-    is done; ``serve`` then blocks until the server ends.  Saved, it says nothing and does not
+    """Served, the stream says where to look as it opens, and that it still serves as ``serve``
+    starts, which then blocks until the server ends.  Saved, it says nothing and does not
     block."""
     scenario = load_scenario(ROOT / "scenarios" / "cartesian_trapezoidal_test_T.toml")
     results = made_up_points(scenario, TRACED)[:2]
@@ -199,12 +201,13 @@ def test_a_served_stream_announces_its_address_and_serves_until_stopped(
     listening = f"servo-energy: Rerun web viewer listening on 127.0.0.1 at {viewer_url(port)}\n"
     assert capfd.readouterr().err == listening
     stream.close(SweepResult(scenario, results))
-    done = "servo-energy: sweep done; still serving the Rerun web viewer, Ctrl-C to stop\n"
-    assert capfd.readouterr().err == done
+    assert capfd.readouterr().err == ""
     stream.recording.disconnect()  # before the server goes: no transport error from the SDK
     threading.Timer(1.0, os.killpg, (stream.server.pid, signal.SIGTERM)).start()
     stream.serve()
     assert stream.server.poll() is not None
+    done = "servo-energy: done; still serving the Rerun web viewer, Ctrl-C to stop\n"
+    assert capfd.readouterr().err == done
 
 
 @pytest.mark.parametrize("taken", [0, 1])

@@ -267,9 +267,11 @@ def test_export_ssp_cli(tmp_path: Path, fmus: Path) -> None:
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["point"] == "t1=0.6"
     assert target.is_file()
-    last = len(load_scenario(ROOT / "scenarios" / "bench_planetary_test_t1.toml").points()) - 1
-    bad = export("--point", "99")
-    assert bad.returncode == 2 and bad.stderr == f"servo-energy: error: --point = 99: must be in 0..{last}\n"
+    for name in ("bench_planetary_test_t1", "index_table_test_T"):  # 9 points and 6
+        last = len(load_scenario(ROOT / "scenarios" / f"{name}.toml").points()) - 1
+        bad = cli("export-ssp", name, "-o", str(target), "--fmus", str(fmus), "--point", "99")
+        assert bad.returncode == 2
+        assert bad.stderr == f"servo-energy: error: --point = 99: must be in 0..{last}\n"
     first = export()
     assert first.returncode == 0, first.stderr
     assert json.loads(first.stdout)["point"] == "t1=0.3"  # by default the sweep's first point, 0

@@ -504,7 +504,7 @@ def _run_machine(args: argparse.Namespace) -> dict[str, Any]:
         finish(recording[0], recording[2])
         server = recording[1]
         if server is not None:
-            args.then = lambda: serve_until_stopped(server)
+            args.then = lambda: serve_until_stopped(server, announce=not args.json)
     return record
 
 

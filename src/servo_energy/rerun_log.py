@@ -338,21 +338,24 @@ class RerunStream:
         served stream goes on serving: :meth:`serve`)."""
         log_summary(self.recording, self.scenario, result.points)
         finish(self.recording, self.mode)
-        if self.server is not None and self.announce:
-            print(
-                "servo-energy: sweep done; still serving the Rerun web viewer, Ctrl-C to stop",
-                file=sys.stderr,
-                flush=True,
-            )
 
     def serve(self) -> None:
-        """Keep serving the viewer until Ctrl-C (or SIGTERM); then stop its server."""
+        """Keep serving the viewer until Ctrl-C (or SIGTERM), saying so if it announces; then stop
+        its server."""
         if self.server is not None:
-            serve_until_stopped(self.server)
+            serve_until_stopped(self.server, announce=self.announce)
 
 
-def serve_until_stopped(server: subprocess.Popen[bytes]) -> None:
-    """Keep ``server`` (a served viewer) running until Ctrl-C (or SIGTERM); then stop it."""
+def serve_until_stopped(server: subprocess.Popen[bytes], announce: bool = False) -> None:
+    """Keep ``server`` (a served viewer) running until Ctrl-C (or SIGTERM), saying so on standard
+    error first if ``announce``; then stop it.  Said here, not when the work ends, so that a
+    Ctrl-C after the message always finds it serving."""
+    if announce:
+        print(
+            "servo-energy: done; still serving the Rerun web viewer, Ctrl-C to stop",
+            file=sys.stderr,
+            flush=True,
+        )
     try:
         while server.poll() is None:
             time.sleep(1.0)
