@@ -11,7 +11,7 @@ Every step of the exact closed form then runs on arrays of (schedules, segments,
 - the interpolants' real roots: companion-matrix eigenvalues, batched per degree;
 - the pieces of one sign, their energies from the batched antiderivative;
 - the capacitor's running sum over the pieces, clipped, vectorised across the schedules: its
-  second cycle from :func:`~servo_energy.regeneration.steady_start` is the steady state;
+  steady state, :func:`~servo_energy.regeneration.steady_cycle`;
 - the instants the capacitor empties or fills (batched safeguarded bisection on the
   antiderivative) and the largest power after them (the derivative's roots, batched).
 
@@ -42,7 +42,7 @@ from .bus_cycle import (
 from .machine_cycle import MachineCycle, Schedule
 from .piecewise import torque_along
 from .plant import AxisModel
-from .regeneration import steady_start
+from .regeneration import steady_cycle
 
 __all__ = ["BusBatch", "bus_cycles"]
 
@@ -237,28 +237,12 @@ def _antiderivative(coefficients: FloatArray) -> FloatArray:
 
 
 def _scan(energies: FloatArray, capacity: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """The capacitor over the pieces (schedules, pieces) in the periodic steady state, the second
-    cycle from :func:`~servo_energy.regeneration.steady_start`: ``(grid, chopper, stored at the
-    cycle's start, stored before each piece)``, J."""
-    start = _cycle(energies, capacity, steady_start(np.sum(energies, axis=1), capacity))[3]
-    grid, chopper, before, _ = _cycle(energies, capacity, start)
-    return grid, chopper, start, before
-
-
-def _cycle(
-    energies: FloatArray, capacity: float, stored: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """One cycle of the capacitor over the pieces (schedules, pieces) from ``stored`` J: ``(grid,
-    chopper, stored before each piece, stored at the end)``, J."""
-    before = np.zeros(energies.shape)
-    grid, chopper = np.zeros(len(energies)), np.zeros(len(energies))
-    for j in range(energies.shape[1]):
-        before[:, j] = stored
-        level = stored - energies[:, j]
-        grid = grid + np.maximum(-level, 0.0)
-        chopper = chopper + np.maximum(level - capacity, 0.0)
-        stored = np.clip(level, 0.0, capacity)
-    return grid, chopper, before, stored
+    """The capacitor over the pieces (schedules, pieces) in the periodic steady state
+    (:func:`~servo_energy.regeneration.steady_cycle`): ``(grid, chopper, stored at the cycle's
+    start, stored before each piece)``, J."""
+    pieces = energies.T
+    grid, chopper, before, start = steady_cycle(np.maximum(pieces, 0.0), np.maximum(-pieces, 0.0), capacity)
+    return np.sum(grid, axis=0), np.sum(chopper, axis=0), start, before.T
 
 
 def _crossing(

@@ -534,6 +534,10 @@ def _viewer(args: argparse.Namespace, scenario: Scenario) -> RerunStream | None:
     return RerunStream(scenario, mode, path, args.viz, announce=not args.json, web_port=port, host=args.host)
 
 
+MODE_WORDS = {"spawn": 0, "save": 1, "serve": 1}
+"""The most words ``--rerun`` takes after each mode: save's PATH.rrd, serve's WEB_PORT."""
+
+
 def _scenario_after_rerun(words: list[str]) -> str | None:
     """The scenario ``--rerun`` took as its last word (``spawn SCENARIO``, ``save PATH.rrd
     SCENARIO``, ``serve [WEB_PORT] SCENARIO``), or None where every word is the mode's own."""
@@ -541,7 +545,7 @@ def _scenario_after_rerun(words: list[str]) -> str | None:
 
     mode, *rest = words
     check_mode(mode)
-    own = 0 if mode == "spawn" else 1  # save's PATH.rrd, serve's WEB_PORT
+    own = MODE_WORDS[mode]
     if mode == "serve" and not (rest and rest[0].isdigit()):
         own = 0  # served on the default port
     return rest[-1] if len(rest) > own else None
@@ -552,7 +556,7 @@ def _rerun_target(words: list[str]) -> tuple[str, Path | None, int]:
     from .rerun_log import WEB_PORT
 
     mode, *rest = words
-    if len(rest) > (0 if mode == "spawn" else 1):
+    if len(rest) > MODE_WORDS.get(mode, 1):
         raise InputError("--rerun", " ".join(words), "takes spawn, save PATH.rrd or serve [WEB_PORT]")
     if mode != "serve":
         return mode, Path(rest[0]) if rest else None, WEB_PORT

@@ -40,7 +40,9 @@ __all__ = [
     "BusModel",
     "CycleEnergy",
     "Policy",
+    "capacitor_cycle",
     "cycle_energy",
+    "steady_cycle",
     "steady_start",
 ]
 
@@ -64,18 +66,32 @@ def steady_start(load: FloatArray | float, capacity: float) -> FloatArray:
     return np.where(np.asarray(load) < 0.0, capacity, 0.0)
 
 
-def _bus_round_trip(
+def capacitor_cycle(
     drawn_all: FloatArray, returned_all: FloatArray, capacity: float, stored: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """One round trip of the capacitor from ``stored`` J, the DC side's pieces drawn and returned
-    (J, both >= 0): each piece's grid and chopper energy, J, and the level at the end, J."""
-    grid, chopper = np.zeros(np.shape(drawn_all)), np.zeros(np.shape(drawn_all))
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """One cycle of the capacitor from ``stored`` J over the DC side's pieces (leading axis) drawn
+    and returned (J, both >= 0), elementwise over the other axes: each piece's grid and chopper
+    energy and the level before it, J, and the level at the end, J."""
+    grid, chopper, before = (np.zeros(np.shape(drawn_all)) for _ in range(3))
     for k, (drawn, returned) in enumerate(zip(drawn_all, returned_all, strict=True)):
+        before[k] = stored
         used = np.minimum(stored, drawn)  # motoring: the capacitor first, then the grid
         kept = np.minimum(capacity - stored + used, returned)  # generating: up to full
         grid[k], chopper[k] = drawn - used, returned - kept
         stored = stored - used + kept
-    return grid, chopper, stored
+    return grid, chopper, before, stored
+
+
+def steady_cycle(
+    drawn_all: FloatArray, returned_all: FloatArray, capacity: float
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The capacitor's periodic steady state over the pieces (as :func:`capacitor_cycle`): the
+    second cycle from :func:`steady_start`, ``(grid, chopper, level before each piece, level at
+    the cycle's start)``, J."""
+    start = steady_start(np.sum(drawn_all - returned_all, axis=0), capacity)
+    start = capacitor_cycle(drawn_all, returned_all, capacity, start)[3]
+    grid, chopper, before, _ = capacitor_cycle(drawn_all, returned_all, capacity, start)
+    return grid, chopper, before, start
 
 
 @dataclass(frozen=True)
@@ -193,14 +209,12 @@ class CycleEnergy:
         drawn_all = np.maximum(self.pieces, 0.0) / eta
         returned_all = np.maximum(-self.pieces, 0.0) * eta
         if round_trips is None:
-            start = steady_start(np.sum(drawn_all - returned_all, axis=0), capacity)
-            first = _bus_round_trip(drawn_all, returned_all, capacity, start)[2]
-            grid, chopper, _ = _bus_round_trip(drawn_all, returned_all, capacity, first)
+            grid, chopper, _, _ = steady_cycle(drawn_all, returned_all, capacity)
             return grid, chopper
         stored = np.zeros(np.shape(self.pieces)[1:])
         grid_sum, chopper_sum = np.zeros(np.shape(self.pieces)), np.zeros(np.shape(self.pieces))
         for _ in range(round_trips):
-            grid, chopper, stored = _bus_round_trip(drawn_all, returned_all, capacity, stored)
+            grid, chopper, _, stored = capacitor_cycle(drawn_all, returned_all, capacity, stored)
             grid_sum += grid
             chopper_sum += chopper
         return grid_sum / round_trips, chopper_sum / round_trips
