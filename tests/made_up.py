@@ -1,6 +1,11 @@
-"""Made-up sweep results for the output tests: a scenario's real sweep points, each energy field its
-own number and each signal its own ramp, so that a value shown under the wrong label, or a series
-on the wrong entity, cannot pass."""
+"""Made-up results for the output tests.
+
+A sweep's: a scenario's real sweep points, each energy field its own number and each signal its own
+ramp, so that a value shown under the wrong label, or a series on the wrong entity, cannot pass.
+A schedule's: real plans of the shipped gantry (the program as written, each move at its own
+optimum, and the best schedule of a small screen) without the exact refinement, which takes tens of
+seconds and is tested in ``tests/test_machines.py``; its timings made up.
+"""
 
 from __future__ import annotations
 
@@ -8,9 +13,17 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from conftest import ROOT
+from servo_energy.bus_cycle import bus_cycle
 from servo_energy.cosim import Trace
+from servo_energy.machine_cycle import MachineCycle, Schedule, load_machine_cycle
 from servo_energy.scenario import Scenario
+from servo_energy.schedule import Plan, ScheduleResult, fitted, own_optimum, place, screen, shortest_durations
 from servo_energy.sweep import PointResult
+
+GANTRY = ROOT / "scenarios" / "gantry_pick_place.toml"
+#: the screen's time, s: the rate screened / SCREEN_SECONDS is no whole number (so / is not //)
+SCREEN_SECONDS = 0.7
 
 
 def made_up_points(
@@ -41,3 +54,33 @@ def made_up_points(
             )
         )
     return results
+
+
+def plan_of(cycle: MachineCycle, schedule: Schedule) -> Plan:
+    return Plan(schedule, bus_cycle(cycle, schedule))
+
+
+def screened_gantry() -> ScheduleResult:
+    """The gantry's programmed plan, its moves' own optima each as early as it may, and the best of
+    a screen of 2000 schedules as the one found."""
+    cycle = load_machine_cycle(GANTRY)
+    shortest = shortest_durations(cycle)
+    own = fitted(cycle, shortest, own_optimum(cycle, shortest))
+    fractions, _, screened = screen(cycle, own, 2000)
+    plans = []
+    for chosen in (np.zeros(len(cycle.moves)), fractions[0]):
+        starts, fits = place(cycle, own, chosen)
+        assert bool(fits)
+        plans.append(plan_of(cycle, Schedule(starts, own)))
+    return ScheduleResult(
+        cycle=cycle,
+        programmed=plan_of(cycle, cycle.programmed),
+        own_optimum=plans[0],
+        scheduled=plans[1],
+        shortest=shortest,
+        screened=screened,
+        screen_seconds=SCREEN_SECONDS,
+        refine_seconds=1.5,
+        evaluations=7,
+        fractions=fractions[0],
+    )

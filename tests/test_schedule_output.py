@@ -2,9 +2,7 @@
 form under its name and unit, the savings and the capacitor follow from first principles, and the
 tables show the record's numbers under their labels.
 
-The result is built from real plans of the shipped gantry (the program as written, each move at
-its own optimum, and the best schedule of a small screen) without the exact refinement, which
-takes tens of seconds and is tested in ``tests/test_machines.py``.
+The result is built from real plans of the shipped gantry (``made_up.screened_gantry``).
 """
 
 from __future__ import annotations
@@ -13,13 +11,12 @@ import tomllib
 from dataclasses import replace
 from typing import Any
 
-import numpy as np
 import pytest
 
-from conftest import PLANTS, ROOT
+from conftest import PLANTS
+from made_up import GANTRY, SCREEN_SECONDS, plan_of, screened_gantry
 from servo_energy.bus_cycle import bus_cycle
-from servo_energy.machine_cycle import MachineCycle, Schedule, load_machine_cycle
-from servo_energy.schedule import Plan, ScheduleResult, fitted, own_optimum, place, screen, shortest_durations
+from servo_energy.schedule import ScheduleResult
 from servo_energy.schedule_output import (
     PLANS,
     capacitance_sweep,
@@ -28,38 +25,10 @@ from servo_energy.schedule_output import (
     schedule_record,
 )
 
-GANTRY = ROOT / "scenarios" / "gantry_pick_place.toml"
-#: the screen's time, s: the rate screened / SCREEN_SECONDS is no whole number (so / is not //)
-SCREEN_SECONDS = 0.7
-
-
-def plan_of(cycle: MachineCycle, schedule: Schedule) -> Plan:
-    return Plan(schedule, bus_cycle(cycle, schedule))
-
 
 @pytest.fixture(scope="module")
 def result() -> ScheduleResult:
-    cycle = load_machine_cycle(GANTRY)
-    shortest = shortest_durations(cycle)
-    own = fitted(cycle, shortest, own_optimum(cycle, shortest))
-    fractions, _, screened = screen(cycle, own, 2000)
-    plans = []
-    for chosen in (np.zeros(len(cycle.moves)), fractions[0]):
-        starts, fits = place(cycle, own, chosen)
-        assert bool(fits)
-        plans.append(plan_of(cycle, Schedule(starts, own)))
-    return ScheduleResult(
-        cycle=cycle,
-        programmed=plan_of(cycle, cycle.programmed),
-        own_optimum=plans[0],
-        scheduled=plans[1],
-        shortest=shortest,
-        screened=screened,
-        screen_seconds=SCREEN_SECONDS,
-        refine_seconds=1.5,
-        evaluations=7,
-        fractions=fractions[0],
-    )
+    return screened_gantry()
 
 
 def test_the_record_is_each_plans_bus_and_the_savings_follow(result: ScheduleResult) -> None:

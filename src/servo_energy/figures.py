@@ -3,27 +3,40 @@
 The closed form is drawn as a line over the swept range, the co-simulated points as
 markers (net, and the Eq. 11 consumed energy), the closed-form optimum and the
 co-simulated grid optimum are marked, and, where the scenario carries them, the
-paper's theoretical and experimental optima.  Energies per round trip, J.
+paper's theoretical and experimental optima.  Energies per round trip, J; the closed form is the
+sweep record's: the net energy of the round trip on the scenario's axis (exact where it is lossy),
+its dwells holding the load included, as the co-simulated net energy is.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .coefficients import round_trip
-from .energy import move_energy
+from .energy import report
 from .laws import get_law
 from .optimize import optimize
 from .sweep import SweepResult
 
-__all__ = ["plot_sweep", "save_figure"]
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+__all__ = ["draw_sweep", "plot_sweep", "save_figure"]
 
 
 def plot_sweep(result: SweepResult, target: Path) -> Path:
     """Draw ``result`` to ``target`` (PNG) and return it."""
+    figure, ax = draw_sweep(result)
+    return save_figure(figure, ax, target, legend_size=7.5)
+
+
+def draw_sweep(result: SweepResult) -> tuple[Figure, Axes]:
+    """The figure of ``result``, not yet written: the closed-form energy per round trip (J) over the
+    swept range, each point's co-simulated energies, both optima and the paper's."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -31,9 +44,8 @@ def plot_sweep(result: SweepResult, target: Path) -> Path:
 
     scenario = result.scenario
     axis = scenario.plant.axis()
-    coefficients = round_trip(axis)
-    law = get_law(scenario.profile, coefficients)
-    varied = scenario.vary
+    law = get_law(scenario.profile, round_trip(axis))
+    varied, dwell = scenario.vary, scenario.dwell
     swept = np.array([p.point.duration if varied == "T" else p.point.t1 for p in result.points], dtype=float)
     grid = np.linspace(swept.min(), swept.max(), 400)
     if varied == "T":
@@ -43,14 +55,18 @@ def plot_sweep(result: SweepResult, target: Path) -> Path:
             if ramp is not None
             else law.plan(scenario.distance, grid)
         )
-        best = optimize(axis, law, scenario.distance, "T", t1_ratio=scenario.t1_ratio, constrained=False)
+        best = optimize(
+            axis, law, scenario.distance, "T", t1_ratio=scenario.t1_ratio, constrained=False, dwell=dwell
+        )
         best_x = float(best.move.duration)
     else:
         assert scenario.duration is not None
         moves = law.plan(scenario.distance, scenario.duration, grid, grid)
-        best = optimize(axis, law, scenario.distance, "t1", duration=scenario.duration, constrained=False)
+        best = optimize(
+            axis, law, scenario.distance, "t1", duration=scenario.duration, constrained=False, dwell=dwell
+        )
         best_x = float(best.move.t1)  # type: ignore[arg-type]
-    curve = np.asarray(move_energy(coefficients, moves))
+    curve = np.asarray(report(axis, moves, dwell=dwell).energy_round_trip)
 
     figure, ax = plt.subplots(figsize=(7.0, 4.4), dpi=130)
     ax.plot(grid, curve, "--", color="0.35", label="closed form")
@@ -109,10 +125,10 @@ def plot_sweep(result: SweepResult, target: Path) -> Path:
     ax.set_xlabel(f"{varied} / s" if varied == "T" else f"t1 = t3 / s  (T = {scenario.duration:g} s)")
     ax.set_ylabel("energy per round trip / J")
     ax.set_title(scenario.name, fontsize=10)
-    return save_figure(figure, ax, target, legend_size=7.5)
+    return figure, ax
 
 
-def save_figure(figure: Any, ax: Any, target: Path, legend_size: float = 8.0) -> Path:
+def save_figure(figure: Figure, ax: Axes, target: Path, legend_size: float = 8.0) -> Path:
     """Grid and legend on ``ax``, ``figure`` written to ``target`` (PNG, folders made) and closed."""
     import matplotlib.pyplot as plt
 

@@ -11,6 +11,7 @@ offset, every move as early as it may (fraction 0) and the schedule found are ma
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -20,7 +21,11 @@ from .figures import save_figure
 from .machine_cycle import MachineCycle, Schedule
 from .schedule import ScheduleResult, place
 
-__all__ = ["OFFSET_POINTS", "offset_curve", "plot_offset"]
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+__all__ = ["OFFSET_POINTS", "draw_offset", "offset_curve", "plot_offset"]
 
 OFFSET_POINTS = 101
 """Fractions evaluated across [0, 1]."""
@@ -54,6 +59,15 @@ def plot_offset(
     result: ScheduleResult, move: int, target: Path, curve: tuple[FloatArray, FloatArray]
 ) -> Path:
     """Draw ``curve``, :func:`offset_curve`'s ``(offsets, energies)``, to ``target`` (PNG); return it."""
+    figure, ax = draw_offset(result, move, curve)
+    return save_figure(figure, ax, target)
+
+
+def draw_offset(
+    result: ScheduleResult, move: int, curve: tuple[FloatArray, FloatArray]
+) -> tuple[Figure, Axes]:
+    """The figure of ``curve`` against move ``move``'s offset, not yet written: the best offset, every
+    move as early as it may and the schedule found marked (grid energy per cycle, J)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -73,4 +87,4 @@ def plot_offset(
     ax.set_xlabel(label)
     ax.set_ylabel("grid energy per cycle, J")
     ax.set_title(f"{cycle.name}: grid energy against {name}'s offset", fontsize=10)
-    return save_figure(figure, ax, target)
+    return figure, ax
