@@ -12,22 +12,36 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+from matplotlib import image
 from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
 
 from conftest import ROOT
 from made_up import made_up_points, screened_gantry
 from servo_energy.bus_cycle import bus_cycle
+from servo_energy.coefficients import round_trip
 from servo_energy.figures import draw_sweep, plot_sweep, save_figure
+from servo_energy.laws import get_law
 from servo_energy.machine_cycle import Schedule
+from servo_energy.optimize import optimize
 from servo_energy.scenario import Scenario, SweepPoint, load_scenario
 from servo_energy.schedule import ScheduleResult
 from servo_energy.schedule_figure import OFFSET_POINTS, draw_offset, offset_curve, plot_offset
 from servo_energy.sweep import PointResult, SweepResult, closed_form
 
 SCENARIOS = ROOT / "scenarios"
+#: 7 x 4.4 in at 130 dpi, RGBA: the README's figures' size
+FIGURE_PIXELS = (572, 910, 4)
 #: T swept, t1 swept; lossless, lifting (holding in every dwell), unbalanced and lossy
 SWEEPS = ("cartesian_trapezoidal_test_T", "ballscrew_z_test_T", "index_table_test_T", "bench_direct_test_t1")
+
+
+@pytest.fixture(autouse=True)
+def no_figure_left_open() -> Iterator[None]:
+    """Each test starts with no figure open, whatever the last one left."""
+    plt.close("all")
+    yield
+    plt.close("all")
 
 
 def drawn(ax: Axes) -> dict[str, Line2D]:
@@ -118,19 +132,57 @@ def test_the_sweep_figure_marks_each_point_and_the_grid_optimum(sweep_figure: Sw
     )
 
 
-@pytest.mark.parametrize(("apart", "shown"), [(0.0, False), (0.9e-3, False), (1.1e-3, True)])
-def test_the_consumed_energy_is_drawn_where_it_differs_from_the_net_by_a_thousandth(
+@pytest.mark.parametrize(
+    ("name", "limit"),
+    [
+        ("cartesian_trapezoidal_test_T", {"max_speed": 35.0}),  # rad/s; 41.3 at T = 1.37 s
+        ("bench_direct_test_t1", {"max_torque": 20.0}),  # N m; 28.0 at t1 = 0.117 s
+    ],
+)
+def test_the_optima_drawn_are_the_unconstrained_one_and_the_first_least_point(
+    name: str, limit: dict[str, float]
+) -> None:
+    """A motor limit that the closed-form optimum breaks does not move its star (the planner's
+    optimum is unconstrained, as the paper's); of two points equally least, the first is the
+    co-simulated optimum, as in the sweep's record."""
+    scenario = load_scenario(SCENARIOS / f"{name}.toml")
+    motor = dataclasses.replace(scenario.plant.motor, **limit)
+    limited = dataclasses.replace(scenario, plant=dataclasses.replace(scenario.plant, motor=motor))
+    points = made_up_points(limited, cheapest_cosim=3)
+    points[6] = dataclasses.replace(points[6], energy_cosim=points[3].energy_cosim)
+    result = SweepResult(limited, points)
+    _, ax = draw_sweep(result)
+    lines = drawn(ax)
+    (star,) = (line for label, line in lines.items() if label.startswith("closed-form optimum"))
+    (best_x,), _ = xy(star)
+    for side in (1 - 1e-3, 1 + 1e-3):
+        assert net(limited, best_x * side) > net(limited, best_x)
+    axis = limited.plant.axis()
+    law = get_law(limited.profile, round_trip(axis))
+    if limited.vary == "T":
+        feasible = optimize(axis, law, limited.distance, "T", t1_ratio=limited.t1_ratio, dwell=limited.dwell)
+        assert feasible.move.duration > 1.05 * best_x  # the limit binds there
+    else:
+        feasible = optimize(axis, law, limited.distance, "t1", duration=limited.duration, dwell=limited.dwell)
+        assert feasible.move.t1 > 1.05 * best_x
+    grid_best = lines[f"co-simulated optimum {limited.vary} = {swept(points)[3]:.3g} s"]
+    assert xy(grid_best) == ([swept(points)[3]], [points[3].energy_cosim])
+    assert result.record()["optimum"]["cosim"]["index"] == 3
+
+
+def all_net_1000_j(points: list[PointResult]) -> list[PointResult]:
+    return [dataclasses.replace(p, energy_cosim=1000.0, energy_consumed=1000.0) for p in points]
+
+
+@pytest.mark.parametrize(("apart", "shown"), [(0.0, False), (0.9, False), (1.0, False), (1.1, True)])
+def test_the_consumed_energy_is_drawn_where_it_differs_from_the_net_by_over_a_thousandth(
     apart: float, shown: bool
 ) -> None:
-    """Beyond 0.1 % of the largest net energy, as where a move regenerates; else it would hide
-    the net markers."""
+    """Beyond 0.1 % of the largest net energy (1 J of 1000 J, exactly), as where a move
+    regenerates; else it would hide the net markers."""
     scenario = load_scenario(SCENARIOS / "cartesian_trapezoidal_test_T.toml")
-    points = made_up_points(scenario)
-    largest = max(p.energy_cosim for p in points)
-    points[4] = dataclasses.replace(points[4], energy_consumed=points[4].energy_cosim + apart * largest)
-    points = [
-        p if k == 4 else dataclasses.replace(p, energy_consumed=p.energy_cosim) for k, p in enumerate(points)
-    ]
+    points = all_net_1000_j(made_up_points(scenario))
+    points[4] = dataclasses.replace(points[4], energy_consumed=1000.0 + apart)
     figure, ax = draw_sweep(SweepResult(scenario, points))
     assert ("co-simulated, Eq. (11) consumed" in drawn(ax)) is shown
     plt.close(figure)
@@ -153,6 +205,8 @@ def test_the_papers_optima_are_marked_where_they_lie_and_at_the_edge_where_outsi
     plt.close(figure)
     for paper, expected in (
         ({"optimum": 1.2}, {"paper: T = 1.2 s": 1.2}),
+        ({"optimum": 0.7}, {"paper: T = 0.7 s": 0.7}),  # on the sweep's edges: inside
+        ({"experimental_optimum": 2.0}, {"paper, experimental: T = 2 s": 2.0}),
         ({"optimum": 2.5, "energy": 130.0}, {"paper: T = 2.5 s (outside)": 2.0}),
         (
             {"experimental_optimum": 0.5, "experimental_energy": 150.0},
@@ -164,6 +218,12 @@ def test_the_papers_optima_are_marked_where_they_lie_and_at_the_edge_where_outsi
         marked = {k: v for k, v in drawn(ax).items() if k.startswith("paper")}
         assert {k: list(xy(v)[0]) for k, v in marked.items()} == {k: [v, v] for k, v in expected.items()}
         assert all(line.get_linestyle() == ":" and line.get_color() == "tab:red" for line in marked.values())
+        plt.close(figure)
+    for x in (0.7, 2.0):
+        figure, ax = draw_sweep(
+            SweepResult(dataclasses.replace(scenario, paper={"optimum": x, "energy": 1.0}), points)
+        )
+        assert xy(drawn(ax)[f"paper: T = {x:g} s, 1 J"]) == ([x], [1.0])
         plt.close(figure)
     figure, ax = draw_sweep(SweepResult(dataclasses.replace(scenario, paper={}), points))
     assert not [k for k in drawn(ax) if k.startswith("paper")]
@@ -183,7 +243,8 @@ def test_a_written_figure_is_a_png_with_every_label_in_its_legend(tmp_path: Path
     assert all(text.get_fontsize() == 7.5 for text in legend.get_texts())
     assert not plt.get_fignums()  # closed once written
     again = tmp_path / "again.png"
-    assert plot_sweep(result, again) == again and again.stat().st_size > 10_000
+    assert plot_sweep(result, again) == again
+    assert image.imread(str(again)).shape == FIGURE_PIXELS
     assert not plt.get_fignums()
 
 
@@ -252,4 +313,4 @@ def test_the_offset_figure_draws_the_curve_and_marks_what_it_names(
     plt.close(figure)
     target = tmp_path / "offset.png"
     assert plot_offset(gantry, 7, target, (offsets, energies)) == target
-    assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and not plt.get_fignums()
+    assert image.imread(str(target)).shape == FIGURE_PIXELS and not plt.get_fignums()

@@ -83,11 +83,11 @@ def draw_sweep(result: SweepResult) -> tuple[Figure, Axes]:
         color="k",
         label=f"closed-form optimum {varied} = {best_x:.3g} s",
     )
-    grid_best = min(result.points, key=lambda p: p.energy_cosim)
-    grid_x = float(grid_best.point.duration if varied == "T" else grid_best.point.t1 or 0.0)
+    grid_best = int(np.argmin(cosim))  # the first of equals, as the record's optimum
+    grid_x = float(swept[grid_best])
     ax.plot(
         [grid_x],
-        [grid_best.energy_cosim],
+        [cosim[grid_best]],
         "s",
         ms=11,
         mfc="none",
