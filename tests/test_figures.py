@@ -266,7 +266,10 @@ def test_the_offset_curve_is_the_bus_of_each_schedule_it_makes(gantry: ScheduleR
     ``z_pick_up``) less 0.6 s plus its 0.3 s lead.  What follows moves with it: ``z_pick_down``
     starts 0.3 s before y is back (not before 2.3 s), ``z_pick_up`` 0.2 s after it ends.  Each
     energy is the grid energy of that schedule; ``z_pick_up``, which nothing follows, slides from
-    0.2 s after ``z_pick_down`` ends to 4.2 s."""
+    0.2 s after ``z_pick_down`` ends to 4.2 s; ``z_place_down`` from 0.3 s before x is out (0.8 s)
+    to 1.6 s (``z_place_up``'s latest, 2.4 s: ``x_back``'s 2.9 s less 0.6 s plus its 0.1 s lead,
+    less 0.6 s and the 0.2 s lag), its offset from the later of the two it follows, however many
+    points are drawn."""
     cycle = gantry.cycle
     durations = gantry.programmed.schedule.durations
     offsets, energies = offset_curve(gantry, 5)
@@ -282,6 +285,9 @@ def test_the_offset_curve_is_the_bus_of_each_schedule_it_makes(gantry: ScheduleR
     assert np.ptp(energies) > 1.0  # the bus sees where y brakes
     last, _ = offset_curve(gantry, 7, points=12)
     assert last == pytest.approx(np.linspace(0.2, 4.2 - 2.9, 12), rel=0, abs=1e-12)
+    for points in (2, 7):
+        placed, _ = offset_curve(gantry, 2, points=points)
+        assert placed == pytest.approx(np.linspace(-0.3, 1.6 - 0.8, points), rel=0, abs=1e-12)
     first, _ = offset_curve(gantry, 0, points=5)  # x_out follows nothing: its offset is its start
     assert first[0] == 0.0 and np.all(np.diff(first) > 0) and np.ptp(np.diff(first)) < 1e-12
 
