@@ -4,13 +4,20 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
+import socket
 import subprocess
+import time
 from pathlib import Path
 
 import pytest
-from distributed import LocalCluster
+from distributed import Client, LocalCluster
 
+import where
 from conftest import ROOT, run_command, scenario_copy
+from servo_energy import parallel
+from servo_energy.errors import InputError
+from servo_energy.parallel import CONNECT_TIMEOUT, run_points
 from servo_energy.scenario import load_scenario
 from servo_energy.store import PointStore
 from servo_energy.sweep import run_scenario
@@ -84,3 +91,61 @@ def test_run_cli_with_workers_out_and_resume(fmus: Path, tmp_path: Path) -> None
     assert json.loads(again.stdout)["points"] == json.loads(first.stdout)["points"]
     bad = subprocess.run([*args[:-3], "--resume"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "--resume" in bad.stderr
+
+
+def t_sweep(points: int):  # type: ignore[no-untyped-def]
+    """The first ``points`` of a T sweep (0.7 s, 0.8 s, ...), one round trip each."""
+    scenario = load_scenario(ROOT / "scenarios" / "cartesian_trapezoidal_test_T.toml").with_round_trips(1)
+    return scenario, scenario.points()[:points]
+
+
+def test_points_run_where_asked_and_the_longest_are_handed_out_first(
+    fmus: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """In this process by default and with one worker, in order; in worker processes with two,
+    the two longest points started first; on the Dask cluster's workers with a scheduler."""
+    monkeypatch.setattr(parallel, "run_point", where.run_point_and_say_where)
+    scenario, points = t_sweep(5)
+    here = os.getpid()
+    for kwargs in ({}, {"workers": 1}):
+        ran = list(run_points(scenario, points, fmus, **kwargs))  # type: ignore[arg-type]
+        assert [pid for pid, _, _ in ran] == [here] * 5
+        assert [r.point for _, _, r in ran] == points
+    pooled = list(run_points(scenario, points, fmus, workers=2))
+    assert here not in {pid for pid, _, _ in pooled} and len({pid for pid, _, _ in pooled}) <= 2
+    first = sorted(pooled, key=lambda run: run[1])[:2]
+    assert {r.point.duration for _, _, r in first} == {1.1, 1.0}  # of 0.7 ... 1.1 s
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with Client(cluster.scheduler_address) as client:  # type: ignore[no-untyped-call]
+            workers = set(client.run(os.getpid).values())  # type: ignore[no-untyped-call]
+        distributed = list(run_points(scenario, points, fmus, scheduler=cluster.scheduler_address))
+    assert {pid for pid, _, _ in distributed} <= workers and here not in workers
+    assert sorted(r.point.index for _, _, r in distributed) == [p.index for p in points]
+
+
+def test_a_sweep_stopped_early_cancels_the_points_not_yet_started(
+    fmus: Path, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """Closing the results after the first (an error, Ctrl-C, a reader gone) leaves the points
+    queued behind the two running ones unrun."""
+    monkeypatch.setattr(parallel, "run_point", where.run_point_and_say_where)
+    monkeypatch.setenv(where.RAN, str(tmp_path))
+    scenario, points = t_sweep(12)
+    results = run_points(scenario, points, fmus, workers=2)
+    next(results)
+    results.close()
+    assert 2 <= len(list(tmp_path.iterdir())) <= 6 < len(points)
+
+
+def test_a_scheduler_that_never_answers_is_refused_after_the_connect_timeout(fmus: Path) -> None:
+    """A port that accepts connections and says nothing: refused after CONNECT_TIMEOUT, 10 s, as
+    docs/scenarios.md says, naming the address and the wait."""
+    scenario, points = t_sweep(1)
+    with socket.create_server(("127.0.0.1", 0)) as silent:
+        address = f"tcp://127.0.0.1:{silent.getsockname()[1]}"
+        started = time.monotonic()
+        with pytest.raises(InputError) as refused:
+            next(run_points(scenario, points, fmus, scheduler=address))
+        waited = time.monotonic() - started
+    assert CONNECT_TIMEOUT == 10.0 and CONNECT_TIMEOUT <= waited < 3 * CONNECT_TIMEOUT
+    assert str(refused.value) == f"--scheduler = '{address}': no Dask scheduler answered within 10.0 s"

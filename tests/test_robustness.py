@@ -15,6 +15,7 @@ import math
 import os
 import re
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -226,17 +227,24 @@ def test_sigint_mid_sweep_exits_130_with_one_line(tmp_path: Path, fmus: Path) ->
 
 
 def test_an_unreachable_scheduler_is_one_line_within_seconds(tmp_path: Path, fmus: Path) -> None:
+    """A refused port, and one that accepts and says nothing (distributed would wait on its
+    handshake for ever): one line, exit 2, within CONNECT_TIMEOUT (10 s) and the start-up."""
     scenario = scenario_copy(tmp_path, "cartesian_trapezoidal_test_T")
-    started = time.monotonic()
-    done = subprocess.run(
-        run_command(scenario, fmus, "--scheduler", "tcp://127.0.0.1:9", "--json"),
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert time.monotonic() - started < 60.0
-    assert done.returncode == 2 and "--scheduler = 'tcp://127.0.0.1:9'" in done.stderr
-    assert_clean(done.returncode, done.stdout, done.stderr)
+    with socket.create_server(("127.0.0.1", 0)) as silent:
+        for address, reason in (
+            ("tcp://127.0.0.1:9", "no Dask scheduler answered (Timed out trying to connect"),
+            (f"tcp://127.0.0.1:{silent.getsockname()[1]}", "no Dask scheduler answered within 10.0 s\n"),
+        ):
+            started = time.monotonic()
+            done = subprocess.run(
+                run_command(scenario, fmus, "--scheduler", address, "--json"),
+                capture_output=True,
+                text=True,
+                timeout=120,
+            )
+            assert time.monotonic() - started < 30.0
+            assert done.returncode == 2 and f"--scheduler = '{address}': {reason}" in done.stderr
+            assert_clean(done.returncode, done.stdout, done.stderr)
 
 
 def test_no_arguments_print_the_usage() -> None:

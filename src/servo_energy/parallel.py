@@ -10,13 +10,19 @@ folder must be readable by the workers (a shared file system).
 from __future__ import annotations
 
 import multiprocessing
+import queue
+import threading
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .errors import InputError
 from .scenario import Scenario, SweepPoint
 from .sweep import PointResult, run_point
+
+if TYPE_CHECKING:
+    from distributed import Client
 
 __all__ = ["run_points"]
 
@@ -60,22 +66,61 @@ CONNECT_TIMEOUT = 10.0
 """Seconds to wait for a Dask scheduler before saying it cannot be reached."""
 
 
+def _connect(address: str) -> Client:
+    """A client of the Dask scheduler at ``address``, connected within CONNECT_TIMEOUT s.
+
+    distributed bounds the TCP connection by its timeout, but not the handshake after it: a port
+    that accepts and never answers would be waited on for ever.  So the client connects in a
+    thread, with half that time for distributed's own retries (a refused or unreachable address
+    is refused with its reason), and is given up after CONNECT_TIMEOUT s (closed if it connects
+    later).
+
+    Raises
+    ------
+    InputError
+        No answer in time, or the connection refused."""
+    from distributed import Client
+
+    answers: queue.Queue[Client | Exception] = queue.Queue()
+    given_up = threading.Event()
+    answering = threading.Lock()
+
+    def connect() -> None:
+        try:
+            answer: Client | Exception = Client(address, timeout=CONNECT_TIMEOUT / 2)  # type: ignore[no-untyped-call]
+        except Exception as error:  # the caller's to raise: nothing printed from this thread
+            answer = error
+        with answering:
+            if given_up.is_set() and isinstance(answer, Client):
+                answer.close()  # type: ignore[no-untyped-call]
+            answers.put(answer)
+
+    threading.Thread(target=connect, name="servo-energy dask connect", daemon=True).start()
+    answer: Client | Exception | None
+    try:
+        answer = answers.get(timeout=CONNECT_TIMEOUT)
+    except queue.Empty:
+        with answering:
+            given_up.set()
+            answer = None if answers.empty() else answers.get_nowait()
+    if isinstance(answer, Client):
+        return answer
+    if answer is None:
+        raise InputError("--scheduler", address, f"no Dask scheduler answered within {CONNECT_TIMEOUT} s")
+    if isinstance(answer, (OSError, TimeoutError)):
+        raise InputError("--scheduler", address, f"no Dask scheduler answered ({answer})")
+    raise answer
+
+
 def _dask(
     scenario: Scenario, points: Sequence[SweepPoint], fmus: Path, address: str
 ) -> Iterator[PointResult]:
-    from distributed import Client
     from distributed import as_completed as dask_completed
 
-    try:
-        client = Client(address, timeout=CONNECT_TIMEOUT)  # type: ignore[no-untyped-call]
-    except (OSError, TimeoutError) as error:
-        raise InputError(
-            "--scheduler", address, f"no Dask scheduler answered within {CONNECT_TIMEOUT} s ({error})"
-        ) from None
-    with client:
+    with _connect(address) as client:
         futures = [client.submit(run_point, scenario, point, fmus, pure=False) for point in points]
         try:
             for future in dask_completed(futures):  # type: ignore[no-untyped-call]
                 yield future.result()
         finally:
-            client.cancel(futures)  # type: ignore[no-untyped-call]
+            client.cancel(futures)
