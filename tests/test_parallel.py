@@ -7,6 +7,7 @@ import json
 import os
 import socket
 import subprocess
+import threading
 import time
 from pathlib import Path
 
@@ -139,7 +140,8 @@ def test_a_sweep_stopped_early_cancels_the_points_not_yet_started(
 
 def test_a_scheduler_that_never_answers_is_refused_after_the_connect_timeout(fmus: Path) -> None:
     """A port that accepts connections and says nothing: refused after CONNECT_TIMEOUT, 10 s, as
-    docs/scenarios.md says, naming the address and the wait."""
+    docs/scenarios.md says, naming the address and the wait.  The thread still waiting on it is a
+    daemon: it never keeps the process from exiting."""
     scenario, points = t_sweep(1)
     with socket.create_server(("127.0.0.1", 0)) as silent:
         address = f"tcp://127.0.0.1:{silent.getsockname()[1]}"
@@ -147,5 +149,23 @@ def test_a_scheduler_that_never_answers_is_refused_after_the_connect_timeout(fmu
         with pytest.raises(InputError) as refused:
             next(run_points(scenario, points, fmus, scheduler=address))
         waited = time.monotonic() - started
+        connecting = [t for t in threading.enumerate() if t.name == "servo-energy dask connect"]
+        assert connecting and all(t.daemon for t in connecting)
     assert CONNECT_TIMEOUT == 10.0 and CONNECT_TIMEOUT <= waited < 3 * CONNECT_TIMEOUT
     assert str(refused.value) == f"--scheduler = '{address}': no Dask scheduler answered within 10.0 s"
+
+
+def test_a_refused_scheduler_is_refused_with_its_reason_and_the_process_may_exit(fmus: Path) -> None:
+    """distributed retries a refused address for half of CONNECT_TIMEOUT, 5 s, and its reason is
+    passed on.  No workers at all are refused before any run."""
+    scenario, points = t_sweep(1)
+    started = time.monotonic()
+    with pytest.raises(InputError) as refused:
+        next(run_points(scenario, points, fmus, scheduler="tcp://127.0.0.1:9"))
+    assert CONNECT_TIMEOUT / 2 <= time.monotonic() - started < CONNECT_TIMEOUT
+    assert str(refused.value) == (
+        "--scheduler = 'tcp://127.0.0.1:9': no Dask scheduler answered (Timed out trying to connect to "
+        "tcp://127.0.0.1:9 after 5 s)"
+    )
+    with pytest.raises(InputError, match=r"^workers = 0: must be >= 1$"):
+        next(run_points(scenario, points, fmus, workers=0))

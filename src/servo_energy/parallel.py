@@ -35,7 +35,10 @@ def run_points(
     workers: int = 1,
     scheduler: str | None = None,
 ) -> Iterator[PointResult]:
-    """Co-simulate ``points``, yielding each result as it finishes (in any order)."""
+    """Co-simulate ``points``, yielding each result as it finishes (in any order): here, in
+    ``workers`` local processes (>= 1), or on the Dask cluster whose scheduler is at ``scheduler``."""
+    if workers < 1:
+        raise InputError("workers", workers, "must be >= 1")
     if scheduler is not None or workers > 1:
         # longest first: the last points to start are the short ones, so the workers finish together
         ordered = sorted(points, key=lambda p: p.duration, reverse=True)
