@@ -7,6 +7,7 @@ import json
 import os
 import socket
 import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -14,6 +15,7 @@ from pathlib import Path
 import pytest
 from distributed import Client, LocalCluster
 
+import servo_energy
 import where
 from conftest import ROOT, run_command, scenario_copy
 from servo_energy import parallel
@@ -104,24 +106,28 @@ def test_points_run_where_asked_and_the_longest_are_handed_out_first(
     fmus: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """In this process by default and with one worker, in order; in worker processes with two,
-    the two longest points started first; on the Dask cluster's workers with a scheduler."""
+    the two longest points started first; on the Dask cluster's workers with a scheduler.  A run
+    in this process leaves ``sys.path`` as it was (pythonfmu puts each FMU's resources first), so
+    the workers spawned after it import this package, not an FMU's bundled copy."""
     monkeypatch.setattr(parallel, "run_point", where.run_point_and_say_where)
     scenario, points = t_sweep(5)
-    here = os.getpid()
+    here, search_path = os.getpid(), list(sys.path)
     for kwargs in ({}, {"workers": 1}):
         ran = list(run_points(scenario, points, fmus, **kwargs))  # type: ignore[arg-type]
-        assert [pid for pid, _, _ in ran] == [here] * 5
-        assert [r.point for _, _, r in ran] == points
+        assert [run.pid for run in ran] == [here] * 5
+        assert [run.result.point for run in ran] == points
+        assert sys.path == search_path
     pooled = list(run_points(scenario, points, fmus, workers=2))
-    assert here not in {pid for pid, _, _ in pooled} and len({pid for pid, _, _ in pooled}) <= 2
-    first = sorted(pooled, key=lambda run: run[1])[:2]
-    assert {r.point.duration for _, _, r in first} == {1.1, 1.0}  # of 0.7 ... 1.1 s
+    assert here not in {run.pid for run in pooled} and len({run.pid for run in pooled}) <= 2
+    assert {run.package for run in pooled} == {servo_energy.__file__}
+    first = sorted(pooled, key=lambda run: run.started)[:2]
+    assert {run.result.point.duration for run in first} == {1.1, 1.0}  # of 0.7 ... 1.1 s
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         with Client(cluster.scheduler_address) as client:  # type: ignore[no-untyped-call]
             workers = set(client.run(os.getpid).values())  # type: ignore[no-untyped-call]
         distributed = list(run_points(scenario, points, fmus, scheduler=cluster.scheduler_address))
-    assert {pid for pid, _, _ in distributed} <= workers and here not in workers
-    assert sorted(r.point.index for _, _, r in distributed) == [p.index for p in points]
+    assert {run.pid for run in distributed} <= workers and here not in workers
+    assert sorted(run.result.point.index for run in distributed) == [p.index for p in points]
 
 
 def test_a_sweep_stopped_early_cancels_the_points_not_yet_started(

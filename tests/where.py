@@ -7,7 +7,9 @@ from __future__ import annotations
 import os
 import time
 from pathlib import Path
+from typing import NamedTuple
 
+import servo_energy
 from servo_energy.scenario import Scenario, SweepPoint
 from servo_energy.sweep import PointResult, run_point
 
@@ -15,11 +17,18 @@ from servo_energy.sweep import PointResult, run_point
 RAN = "SERVO_ENERGY_TEST_RAN"
 
 
-def run_point_and_say_where(
-    scenario: Scenario, point: SweepPoint, fmus: Path
-) -> tuple[int, float, PointResult]:
-    """``(process id, monotonic start time s, the point's result)``."""
+class Ran(NamedTuple):
+    """Where and when a point ran, and its result."""
+
+    pid: int
+    started: float  # monotonic, s
+    package: str  # the file servo_energy was imported from
+    result: PointResult
+
+
+def run_point_and_say_where(scenario: Scenario, point: SweepPoint, fmus: Path) -> Ran:
+    """``run_point``, and where and when it ran."""
     started = time.monotonic()
     if RAN in os.environ:
         (Path(os.environ[RAN]) / str(point.index)).touch()
-    return os.getpid(), started, run_point(scenario, point, fmus)
+    return Ran(os.getpid(), started, str(servo_energy.__file__), run_point(scenario, point, fmus))

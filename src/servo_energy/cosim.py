@@ -18,6 +18,7 @@ import contextlib
 import math
 import os
 import shutil
+import sys
 import tempfile
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from ctypes import Array, byref
@@ -163,8 +164,17 @@ class _Instance:
             self.errors.append(message)
 
     def instantiate(self) -> None:
-        """fmi2Instantiate with a logger that keeps the FMU's error messages (nothing is printed)."""
-        self.slave.instantiate(callbacks=self.callbacks)
+        """fmi2Instantiate with a logger that keeps the FMU's error messages (nothing is printed).
+
+        pythonfmu's binary puts the FMU's ``resources`` folder first on ``sys.path`` to import its
+        slave, and leaves it there; it is taken off again, or every process spawned afterwards
+        (a sweep's workers) would import the FMU's bundled copy of this package from a temporary
+        folder instead of this one."""
+        search_path = list(sys.path)
+        try:
+            self.slave.instantiate(callbacks=self.callbacks)
+        finally:
+            sys.path[:] = search_path
 
     @contextlib.contextmanager
     def reporting(self) -> Iterator[None]:
