@@ -94,9 +94,11 @@ def _connect(address: str) -> Client:
         except Exception as error:  # the caller's to raise: nothing printed from this thread
             answer = error
         with answering:
-            if given_up.is_set() and isinstance(answer, Client):
-                answer.close()  # type: ignore[no-untyped-call]
-            answers.put(answer)
+            if not given_up.is_set():
+                answers.put(answer)
+                return
+        if isinstance(answer, Client):  # connected after all, too late
+            answer.close()  # type: ignore[no-untyped-call]
 
     threading.Thread(target=connect, name="servo-energy dask connect", daemon=True).start()
     answer: Client | Exception | None
