@@ -357,6 +357,23 @@ def test_an_axis_without_moves_holds_its_load_at_its_origin() -> None:
     assert idle.motor_power(times) == pytest.approx(np.full(9, expected), rel=1e-15, abs=0.0)
 
 
+def test_an_unbalanced_axis_holds_its_load_where_each_move_leaves_it() -> None:
+    """Z turns -3, +1, -2 and +4 rad from 0, so it rests at 0, -3, -2, -4 and 0 rad (by hand), each
+    rest holding ``U g cos q`` and taking ``R (tau / Kt)^2`` at every instant of it."""
+    cycle, schedule = with_unbalanced_axis(2, (-3.0, 1.0, -2.0, 4.0))
+    z = timelines(cycle, schedule)[2]
+    held = [float(holding_torque(z.axis, q)) for q in (0.0, -3.0, -2.0, -4.0, 0.0)]
+    assert z.hold_torques == pytest.approx(held, rel=1e-15, abs=0.0)
+    assert len({round(torque, 6) for torque in held}) == 4  # cos 0, cos 3, cos 2 and cos 4 differ
+    rests = zip([0.0, *(m.end for m in z.moves)], [*(m.start for m in z.moves), cycle.period], strict=True)
+    for (begin, end), torque in zip(rests, held, strict=True):
+        if end > begin:
+            inside = np.linspace(begin, end, 5)[1:-1]
+            assert z.motor_torque(inside) == pytest.approx(np.full(3, torque), rel=1e-15, abs=0.0)
+            expected = float(resting_power(z.axis, torque))
+            assert z.motor_power(inside) == pytest.approx(np.full(3, expected), rel=1e-15, abs=0.0)
+
+
 def very_viscous_optimal(viscous: float) -> tuple[MachineCycle, Schedule]:
     """The gantry with Y's guide ``viscous`` N s/m and its moves on the optimal law: ``w T / 2``
     in the hundreds, where evaluating its scaled exponentials leaves noise of about 1e-12 of
@@ -554,8 +571,33 @@ def test_a_single_axis_machine_is_todays_single_axis(record: str, profile: str, 
     assert machine.axes[0].rms_torque == pytest.approx(float(today.rms_torque), rel=1e-11)
 
 
-def test_chopper_free_capacitance() -> None:
+def nearly_lossless(cycle: MachineCycle) -> MachineCycle:
+    """``cycle``'s machine with 1e-4 of each motor's resistance, no friction, lossless
+    transmissions and inverters."""
+    axes = []
+    for spec in cycle.machine.axes:
+        plant = spec.plant
+        plant = replace(
+            plant,
+            motor=replace(plant.motor, resistance=1e-4 * plant.motor.resistance),
+            friction=replace(plant.friction, coulomb=0.0, viscous=0.0),
+            transmission=replace(plant.transmission, efficiency=1.0),
+        )
+        axes.append(replace(spec, plant=plant, inverter_efficiency=1.0))
+    return cycle.with_machine(replace(cycle.machine, axes=tuple(axes)))
+
+
+@pytest.mark.parametrize("lossless", [False, True])
+def test_chopper_free_capacitance(lossless: bool) -> None:
+    """The least capacitor on which the steady state burns nothing: none at it, some 0.1 % below.
+    Also for a nearly lossless machine, whose cycle draws only about 8 mJ more than it returns
+    (281 J, 170 J of it burnt on 0.55 mF): finite all the same (it is infinite only where a cycle
+    returns more than it draws)."""
     cycle, schedule = random_cycle(2, 5.5e-4)
+    if lossless:
+        cycle = nearly_lossless(cycle)
+        steady = bus_cycle(cycle, schedule)
+        assert 0.0 < steady.load < 1e-2 and steady.chopper > 100.0  # J: 281 J returned, 170 J burnt
     capacity = chopper_free_capacity(cycle, schedule)
     span = cycle.machine.bus.bus.chopper_on**2 - cycle.machine.bus.bus.supply_voltage**2
     for factor, burns in ((1.0 + 1e-6, False), (1.0 - 1e-3, True)):
