@@ -69,6 +69,16 @@ def net(scenario: Scenario, x: float) -> float:
     return float(closed_form(scenario, at(scenario, x))["net"])
 
 
+def closed_form_optimum(lines: dict[str, Line2D], scenario: Scenario) -> tuple[float, float]:
+    """The star's ``(T or t1 s, J)``, its label naming it, and both sides of it costing more."""
+    (star,) = (line for label, line in lines.items() if label.startswith("closed-form optimum"))
+    (best_x,), (best_y,) = xy(star)
+    assert star.get_label() == f"closed-form optimum {scenario.vary} = {best_x:.3g} s"
+    for side in (1 - 1e-3, 1 + 1e-3):  # a minimum
+        assert net(scenario, best_x * side) > net(scenario, best_x)
+    return float(best_x), float(best_y)
+
+
 def swept(points: list[PointResult]) -> np.ndarray:
     return np.array([p.point.duration if p.point.varied == "T" else p.point.t1 for p in points])
 
@@ -98,12 +108,8 @@ def test_the_sweep_figure_draws_the_records_closed_form_and_its_optimum(sweep_fi
     assert x.size == 400 and (x[0], x[-1]) == (values.min(), values.max()) and np.all(np.diff(x) > 0)
     for k in (*range(0, 400, 57), 399):
         assert y[k] == pytest.approx(net(scenario, x[k]), rel=1e-9, abs=0), x[k]
-    (star,) = (line for label, line in lines.items() if label.startswith("closed-form optimum"))
-    (best_x,), (best_y,) = xy(star)
-    assert star.get_label() == f"closed-form optimum {scenario.vary} = {best_x:.3g} s"
+    best_x, best_y = closed_form_optimum(lines, scenario)
     assert best_y == pytest.approx(net(scenario, best_x), rel=1e-9, abs=0)
-    for side in (1 - 1e-3, 1 + 1e-3):  # a minimum: both sides cost more
-        assert net(scenario, best_x * side) > best_y
     if x[0] <= best_x <= x[-1]:
         assert best_y <= y.min() * (1 + 1e-12)
 
@@ -153,10 +159,7 @@ def test_the_optima_drawn_are_the_unconstrained_one_and_the_first_least_point(
     result = SweepResult(limited, points)
     _, ax = draw_sweep(result)
     lines = drawn(ax)
-    (star,) = (line for label, line in lines.items() if label.startswith("closed-form optimum"))
-    (best_x,), _ = xy(star)
-    for side in (1 - 1e-3, 1 + 1e-3):
-        assert net(limited, best_x * side) > net(limited, best_x)
+    best_x, _ = closed_form_optimum(lines, limited)
     axis = limited.plant.axis()
     law = get_law(limited.profile, round_trip(axis))
     if limited.vary == "T":
@@ -170,10 +173,6 @@ def test_the_optima_drawn_are_the_unconstrained_one_and_the_first_least_point(
     assert result.record()["optimum"]["cosim"]["index"] == 3
 
 
-def all_net_1000_j(points: list[PointResult]) -> list[PointResult]:
-    return [dataclasses.replace(p, energy_cosim=1000.0, energy_consumed=1000.0) for p in points]
-
-
 @pytest.mark.parametrize(("apart", "shown"), [(0.0, False), (0.9, False), (1.0, False), (1.1, True)])
 def test_the_consumed_energy_is_drawn_where_it_differs_from_the_net_by_over_a_thousandth(
     apart: float, shown: bool
@@ -181,7 +180,9 @@ def test_the_consumed_energy_is_drawn_where_it_differs_from_the_net_by_over_a_th
     """Beyond 0.1 % of the largest net energy (1 J of 1000 J, exactly), as where a move
     regenerates; else it would hide the net markers."""
     scenario = load_scenario(SCENARIOS / "cartesian_trapezoidal_test_T.toml")
-    points = all_net_1000_j(made_up_points(scenario))
+    points = [
+        dataclasses.replace(p, energy_cosim=1000.0, energy_consumed=1000.0) for p in made_up_points(scenario)
+    ]
     points[4] = dataclasses.replace(points[4], energy_consumed=1000.0 + apart)
     figure, ax = draw_sweep(SweepResult(scenario, points))
     assert ("co-simulated, Eq. (11) consumed" in drawn(ax)) is shown

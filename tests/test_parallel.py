@@ -103,12 +103,14 @@ def t_sweep(points: int):  # type: ignore[no-untyped-def]
 
 
 def test_points_run_where_asked_and_the_longest_are_handed_out_first(
-    fmus: Path, monkeypatch: pytest.MonkeyPatch
+    fmus: Path, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
-    """In this process by default and with one worker, in order; in worker processes with two,
-    the two longest points started first; on the Dask cluster's workers with a scheduler.  A run
-    in this process leaves ``sys.path`` as it was (pythonfmu puts each FMU's resources first), so
-    the workers spawned after it import this package, not an FMU's bundled copy."""
+    """In this process by default and with one worker, in order; in worker processes with two;
+    on the Dask cluster's workers with a scheduler, handed out longest first (one worker thread
+    runs them in the order given).  A run
+    in this process leaves ``sys.path`` as it was (pythonfmu puts each FMU's resources first), and
+    the workers import this package even where another copy comes first on it (as a pythonfmu FMU
+    run by another host in this process leaves its bundled one)."""
     monkeypatch.setattr(parallel, "run_point", where.run_point_and_say_where)
     scenario, points = t_sweep(5)
     here, search_path = os.getpid(), list(sys.path)
@@ -117,17 +119,22 @@ def test_points_run_where_asked_and_the_longest_are_handed_out_first(
         assert [run.pid for run in ran] == [here] * 5
         assert [run.result.point for run in ran] == points
         assert sys.path == search_path
-    pooled = list(run_points(scenario, points, fmus, workers=2))
+    other = tmp_path / "resources" / "servo_energy"
+    other.mkdir(parents=True)
+    (other / "__init__.py").write_text('raise ImportError("an FMU\'s bundled copy")\n')
+    with monkeypatch.context() as patched:
+        patched.syspath_prepend(str(other.parent))
+        pooled = list(run_points(scenario, points, fmus, workers=2))
     assert here not in {run.pid for run in pooled} and len({run.pid for run in pooled}) <= 2
     assert {run.package for run in pooled} == {servo_energy.__file__}
-    first = sorted(pooled, key=lambda run: run.started)[:2]
-    assert {run.result.point.duration for run in first} == {1.1, 1.0}  # of 0.7 ... 1.1 s
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         with Client(cluster.scheduler_address) as client:  # type: ignore[no-untyped-call]
             workers = set(client.run(os.getpid).values())  # type: ignore[no-untyped-call]
         distributed = list(run_points(scenario, points, fmus, scheduler=cluster.scheduler_address))
     assert {run.pid for run in distributed} <= workers and here not in workers
     assert sorted(run.result.point.index for run in distributed) == [p.index for p in points]
+    in_turn = sorted(distributed, key=lambda run: run.started)
+    assert [run.result.point for run in in_turn] == points[::-1]  # 1.1 s first, 0.7 s last
 
 
 def test_a_sweep_stopped_early_cancels_the_points_not_yet_started(
@@ -161,7 +168,7 @@ def test_a_scheduler_that_never_answers_is_refused_after_the_connect_timeout(fmu
     assert str(refused.value) == f"--scheduler = '{address}': no Dask scheduler answered within 10.0 s"
 
 
-def test_a_refused_scheduler_is_refused_with_its_reason_and_the_process_may_exit(fmus: Path) -> None:
+def test_a_refused_scheduler_is_refused_with_its_reason_and_no_workers_at_all(fmus: Path) -> None:
     """distributed retries a refused address for half of CONNECT_TIMEOUT, 5 s, and its reason is
     passed on.  No workers at all are refused before any run."""
     scenario, points = t_sweep(1)

@@ -9,8 +9,10 @@ folder must be readable by the workers (a shared file system).
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import queue
+import sys
 import threading
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -56,13 +58,32 @@ def _processes(
 ) -> Iterator[PointResult]:
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        futures = [pool.submit(run_point, scenario, point, fmus) for point in points]
+        with _spawning_this_package():  # the workers are started as the points are submitted
+            futures = [pool.submit(run_point, scenario, point, fmus) for point in points]
         try:
             for future in as_completed(futures):
                 yield future.result()
         finally:
             for future in futures:
                 future.cancel()
+
+
+PACKAGE_FOLDER = str(Path(__file__).resolve().parents[1])
+"""The folder this package is imported from (site-packages, or a checkout's ``src``)."""
+
+
+@contextlib.contextmanager
+def _spawning_this_package() -> Iterator[None]:
+    """``sys.path`` with this package's folder first, for the workers spawned meanwhile, which
+    are given the parent's ``sys.path``: a process that ran a pythonfmu FMU of ours (fmpy's
+    ``simulate_fmu``, say) has that FMU's ``resources`` folder first on it, and there the copy of
+    this package the FMU was built with."""
+    saved = list(sys.path)
+    sys.path.insert(0, PACKAGE_FOLDER)
+    try:
+        yield
+    finally:
+        sys.path[:] = saved
 
 
 CONNECT_TIMEOUT = 10.0
