@@ -21,7 +21,7 @@ from conftest import ROOT, run_command, scenario_copy
 from servo_energy import parallel
 from servo_energy.errors import InputError
 from servo_energy.parallel import CONNECT_TIMEOUT, run_points
-from servo_energy.scenario import load_scenario
+from servo_energy.scenario import Scenario, SweepPoint, load_scenario
 from servo_energy.store import PointStore
 from servo_energy.sweep import run_scenario
 
@@ -96,7 +96,7 @@ def test_run_cli_with_workers_out_and_resume(fmus: Path, tmp_path: Path) -> None
     assert bad.returncode == 2 and "--resume" in bad.stderr
 
 
-def t_sweep(points: int):  # type: ignore[no-untyped-def]
+def t_sweep(points: int) -> tuple[Scenario, list[SweepPoint]]:
     """The first ``points`` of a T sweep (0.7 s, 0.8 s, ...), one round trip each."""
     scenario = load_scenario(ROOT / "scenarios" / "cartesian_trapezoidal_test_T.toml").with_round_trips(1)
     return scenario, scenario.points()[:points]
