@@ -3,6 +3,7 @@
 Run:  pip install -e '.[mutation]'
       python benchmarks/mutation.py src/servo_energy/regeneration.py \\
           --pytest "tests/test_piecewise.py -k 'not slow'" [--sample N] [--seed S] [--json out.json]
+          [--lines 1-340] [--skip earlier.json]
 
 Not in CI.  The repository is cloned to a scratch folder and the mutants are listed by
 ``cosmic-ray init`` (every operator cosmic-ray has); ``--sample N`` draws N of them at random.
@@ -44,6 +45,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 try:
     from cosmic_ray.mutating import mutate_code
@@ -181,7 +183,15 @@ def main() -> None:
     parser.add_argument("--sample", type=int, help="test N mutants drawn at random (default: all)")
     parser.add_argument("--seed", type=int, default=1, help="the draw's seed")
     parser.add_argument(
-        "--lines", help="only the mutants on these lines, e.g. 233,285 (check that a new test kills them)"
+        "--lines",
+        help="only the mutants on these lines, e.g. 233,285 or 1-340 (check that a new test kills them)",
+    )
+    parser.add_argument(
+        "--skip",
+        type=Path,
+        action="append",
+        default=[],
+        help="leave out the mutants an earlier --json run of the same source tested (repeatable)",
     )
     parser.add_argument(
         "--parallel", type=int, default=2, help="mutants tested at a time, in memory or on disk (default 2)"
@@ -200,18 +210,27 @@ def main() -> None:
         parser.error(
             f"module: no file {args.module!r} in {ROOT} (give its path, e.g. src/servo_energy/plant.py)"
         )
-    if args.lines and not all(line.strip().isdigit() for line in args.lines.split(",")):
-        parser.error(f"--lines: {args.lines!r} is not a comma-separated list of line numbers")
+    wanted = line_numbers(args.lines) if args.lines else None
+    if wanted == set():
+        parser.error(f"--lines: {args.lines!r} is not a comma-separated list of line numbers or ranges a-b")
+    try:
+        tested = {identity(m) for path in args.skip for m in json.loads(path.read_text())}
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        parser.error(f"--skip: not a --json file of mutants ({error})")
     started = time.monotonic()
     with tempfile.TemporaryDirectory(prefix="servo_energy_mutation_") as scratch:
         work = Path(scratch) / "repo"
         subprocess.run(["git", "clone", "-q", str(ROOT), str(work)], check=True)
         command = f"env CI=true PYTHONPATH={work / 'src'} {sys.executable} -m pytest {PYTEST} {args.pytest}"
         found = mutants(work, args.module, command)
-        found.sort(key=lambda m: (m["start_pos"], m["operator_name"], m["occurrence"]))  # type: ignore[arg-type]
-        if args.lines:
-            wanted = {int(line) for line in args.lines.split(",")}
-            found = [m for m in found if m["start_pos"][0] in wanted]  # type: ignore[index]
+        found.sort(key=lambda m: (m["start_pos"], m["operator_name"], m["occurrence"]))
+        if not tested <= {identity(m) for m in found}:
+            parser.error("--skip: a file lists mutants this source does not have (another version?)")
+        found = [
+            m
+            for m in found
+            if identity(m) not in tested and (wanted is None or m["start_pos"][0] in wanted)  # type: ignore[index]
+        ]
         chosen = (
             found
             if args.sample is None
@@ -231,6 +250,24 @@ def main() -> None:
         lines = (work / args.module).read_text().splitlines()
     report(args.module, len(found), args.seed if args.sample else None, chosen, outcomes, lines)
     print(f"{on_disk} mutants tested on disk; {time.monotonic() - started:.0f} s in all")
+
+
+def line_numbers(text: str) -> set[int]:
+    """The lines ``233,285`` or ``1-340`` name (both ends included); empty if any part is not a
+    line number or a range of them."""
+    lines: set[int] = set()
+    for part in text.split(","):
+        first, dash, last = part.strip().partition("-")
+        if not (first.isdigit() and (last if dash else first).isdigit()):
+            return set()
+        lines.update(range(int(first), int(last if dash else first) + 1))
+    return lines
+
+
+def identity(mutant: dict[str, object]) -> tuple[str, int, int, int]:
+    """What names one mutant of one source: its operator, occurrence and start."""
+    line, column = cast("list[int]", mutant["start_pos"])
+    return str(mutant["operator_name"]), cast(int, mutant["occurrence"]), line, column
 
 
 def save(path: Path | None, chosen: list[dict[str, object]], outcomes: list[str]) -> None:
