@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import os
@@ -166,6 +167,69 @@ def test_a_scheduler_that_never_answers_is_refused_after_the_connect_timeout(fmu
         assert connecting and all(t.daemon for t in connecting)
     assert CONNECT_TIMEOUT == 10.0 and CONNECT_TIMEOUT <= waited < 3 * CONNECT_TIMEOUT
     assert str(refused.value) == f"--scheduler = '{address}': no Dask scheduler answered within 10.0 s"
+
+
+class DelayingProxy:
+    """A TCP port that accepts at once and joins each connection to ``upstream`` only after
+    ``delay`` s: a scheduler that answers late.  Counts the bytes it passed back."""
+
+    def __init__(self, upstream: str, delay: float) -> None:
+        host, port = upstream.removeprefix("tcp://").rsplit(":", 1)
+        self.upstream, self.delay, self.answered = (host, int(port)), delay, 0
+        self.server = socket.create_server(("127.0.0.1", 0))
+        self.address = f"tcp://127.0.0.1:{self.server.getsockname()[1]}"
+        threading.Thread(target=self._accept, daemon=True).start()
+
+    def _accept(self) -> None:
+        while True:
+            try:
+                client, _ = self.server.accept()
+            except OSError:  # closed
+                return
+            threading.Thread(target=self._join, args=(client,), daemon=True).start()
+
+    def _join(self, client: socket.socket) -> None:
+        time.sleep(self.delay)
+        upstream = socket.create_connection(self.upstream)
+        threading.Thread(target=self._pipe, args=(client, upstream, False), daemon=True).start()
+        self._pipe(upstream, client, True)
+
+    def _pipe(self, source: socket.socket, sink: socket.socket, answers: bool) -> None:
+        with contextlib.suppress(OSError):  # the other side gone
+            while data := source.recv(65536):
+                self.answered += len(data) if answers else 0
+                sink.sendall(data)
+            sink.shutdown(socket.SHUT_WR)
+
+
+def test_a_scheduler_that_answers_too_late_is_refused_and_the_connection_ends_quietly(
+    fmus: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A scheduler behind a port that answers after 2.5 s, with CONNECT_TIMEOUT at 1 s: refused
+    after 1 s.  The connecting thread's own failure, later, is not raised in it (nothing printed)
+    and leaves no client on the scheduler."""
+    monkeypatch.setattr(parallel, "CONNECT_TIMEOUT", 1.0)
+    raised: list[threading.ExceptHookArgs] = []
+    monkeypatch.setattr(threading, "excepthook", raised.append)
+    scenario, points = t_sweep(1)
+    with LocalCluster(
+        n_workers=0, processes=False, protocol="tcp://", host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        before = set(cluster.scheduler.clients)
+        late = DelayingProxy(cluster.scheduler_address, 2.5)
+        already = set(threading.enumerate())
+        started = time.monotonic()
+        with pytest.raises(InputError, match=r"no Dask scheduler answered within 1.0 s$"):
+            next(run_points(scenario, points, fmus, scheduler=late.address))
+        assert 1.0 <= time.monotonic() - started < 2.5
+        (connecting,) = [
+            t for t in set(threading.enumerate()) - already if t.name == "servo-energy dask connect"
+        ]
+        connecting.join(timeout=20.0)
+        late.server.close()
+        assert not connecting.is_alive() and late.answered > 0
+        assert set(cluster.scheduler.clients) == before
+    assert not raised
 
 
 def test_a_refused_scheduler_is_refused_with_its_reason_and_no_workers_at_all(fmus: Path) -> None:
