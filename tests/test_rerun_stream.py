@@ -34,6 +34,7 @@ from servo_energy.rerun_log import (
     SIGNALS,
     RerunStream,
     entity,
+    has_display,
     load_blueprint,
     open_recording,
     serve_until_stopped,
@@ -222,6 +223,23 @@ def test_a_port_another_program_holds_is_refused_before_a_viewer_starts(taken: i
     assert refused.value.field == "--rerun serve" and refused.value.value == port
     assert refused.value.reason == f"port {port + taken} on {LOOPBACK} is in use: choose another WEB_PORT"
     assert listening_addresses(port) == set() == listening_addresses(port + 1)
+
+
+def test_either_display_lets_a_viewer_spawn(monkeypatch: pytest.MonkeyPatch) -> None:
+    """An X11 or a Wayland display, or both; none (unset or empty) refuses ``--rerun spawn``."""
+    for x11, wayland, spawns in [
+        (None, None, False),
+        ("", "", False),
+        (":0", None, True),
+        (None, "wayland-0", True),
+        (":0", "wayland-0", True),
+    ]:
+        for variable, value in (("DISPLAY", x11), ("WAYLAND_DISPLAY", wayland)):
+            if value is None:
+                monkeypatch.delenv(variable, raising=False)
+            else:
+                monkeypatch.setenv(variable, value)
+        assert has_display() is spawns, (x11, wayland)
 
 
 def test_the_stream_refuses_what_it_cannot_do(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -40,6 +40,7 @@ __all__ = [
     "check_mode",
     "entity",
     "finish",
+    "has_display",
     "load_blueprint",
     "log_point",
     "log_summary",
@@ -192,6 +193,12 @@ def _group_alive(process: subprocess.Popen[bytes]) -> bool:
     return True
 
 
+def has_display() -> bool:
+    """Whether a viewer's window can open here: an X11 (``DISPLAY``) or a Wayland
+    (``WAYLAND_DISPLAY``) display named in the environment."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
 def open_recording(
     mode: str,
     path: Path | None,
@@ -209,7 +216,7 @@ def open_recording(
     recording = rr.RecordingStream(application)
     server = None
     if mode == "spawn":
-        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        if not has_display():
             raise InputError(
                 "--rerun spawn", "", "no display here: use --rerun save PATH.rrd or --rerun serve"
             )
