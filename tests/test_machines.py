@@ -276,6 +276,23 @@ def test_the_vectorised_closed_form_equals_it_schedule_by_schedule(
     assert_batch_equals_single(with_profile(cycle, profile), schedule, np.random.default_rng(seed), 12)
 
 
+def test_the_vectorised_closed_form_of_a_machine_of_nanowatts() -> None:
+    """The gantry frictionless, level and its moves 1e-6 as long: every power 1e-12 as large (at
+    most about 1 nW).  Its interpolants are still converged and trimmed relative to its own largest
+    power, as one by one (rel 1e-10), not against a fixed watt (against 1 W: 5e-7 off)."""
+    cycle, schedule = random_cycle(3, 1e-3)
+    for index, axis in enumerate(cycle.machine.axes):
+        level = replace(axis.plant.load, incline=0.0, unbalance=0.0)
+        plant = replace(
+            axis.plant, load=level, friction=replace(axis.plant.friction, coulomb=0.0, viscous=0.0)
+        )
+        cycle = with_axis_plant(cycle, index, plant)
+    cycle = replace(cycle, moves=tuple(replace(move, distance=1e-6 * move.distance) for move in cycle.moves))
+    largest = bus_cycle(cycle, schedule).peak_grid_power
+    assert 1e-10 < largest < 1e-9
+    assert_batch_equals_single(with_profile(cycle, "cycloidal"), schedule, np.random.default_rng(3), 8)
+
+
 def regenerative_from_file(tmp_path: Path, seed: int) -> tuple[MachineCycle, Schedule]:
     """``random_cycle(seed, 5.5e-4)`` on the gantry with a regenerative supply (efficiency 0.9)
     read from its file: the supply's kind a string parsed from TOML, not the literal."""
