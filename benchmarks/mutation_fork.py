@@ -15,10 +15,10 @@ returned as ``disk``: mutation.py tests it the slow way, on disk in a fresh proc
 Outcomes: ``killed`` (a test failed), ``survived`` (the covering tests pass), ``uncovered`` (no
 test executes the line: survived without a run), ``annotation`` (the mutation is inside an
 annotation, never evaluated under ``from __future__ import annotations``), ``incompetent`` (the
-mutated source does not compile), ``timeout`` (the tests ran longer than TIMEOUT_FACTOR times
-their baseline plus 10 s: a mutant that loops, counted killed as cosmic-ray counts it) and
-``disk``.  A pytest error other than a failure (an internal error, an interrupted session) in
-the fast path is also ``disk``.
+mutated source does not compile), ``timeout`` (a test ran longer than TIMEOUT_FACTOR times its
+baseline plus TEST_GRACE, or all of them longer than TIMEOUT_FACTOR times theirs plus 10 s: a
+mutant that loops, counted killed as cosmic-ray counts it) and ``disk``. A pytest error other than
+a failure (an internal error, an interrupted session) in the fast path is also ``disk``.
 """
 
 from __future__ import annotations
@@ -50,6 +50,10 @@ COLLECT = ["--collect-only", "-q", "-p", "no:cacheprovider"]
 #: a fast-path child may run this many times its tests' baseline duration (plus 10 s) before it
 #: is stopped and its mutant handed to the disk path
 TIMEOUT_FACTOR = 5.0
+#: s: one test may run TIMEOUT_FACTOR times its own baseline duration plus this long
+TEST_GRACE = 2.0
+#: a fast-path child's exit status when one of its tests outran its deadline
+TIMED_OUT = 98
 #: the coverage context of a module- or session-scoped fixture's set-up
 SHARED = "shared fixture "
 
@@ -337,10 +341,39 @@ class FirstFailure:
             self.path.write_text(report.nodeid)
 
 
-def start(job: Job, tests: list[str], module: types.ModuleType, scratch: Path) -> int:
-    """Fork a child that makes the job's changes and runs ``tests`` in that order, in
-    ``scratch``/mutant<index>, noting the first failure beside it (:func:`first_failure`); its
-    exit status is pytest's (99: the change cannot be made in memory)."""
+class Deadline:
+    """A pytest plugin: a test that runs (set-up, call and tear-down) TIMEOUT_FACTOR times its
+    baseline duration plus TEST_GRACE s is stopped, the child leaving with TIMED_OUT and the test
+    noted as the first failure.  A mutant that makes one test loop, or halve without end, is then
+    stopped after that test's own limit rather than after the limit of all its tests together."""
+
+    def __init__(self, durations: dict[str, float], failure: Path) -> None:
+        self.durations, self.failure = durations, failure
+
+    @pytest.hookimpl(hookwrapper=True)
+    def pytest_runtest_protocol(self, item: pytest.Item, nextitem: pytest.Item | None) -> Iterator[None]:
+        def stop(signum: int, frame: types.FrameType | None) -> None:
+            if not self.failure.exists():
+                self.failure.write_text(item.nodeid)
+            os._exit(TIMED_OUT)
+
+        baseline = self.durations.get(item.nodeid)
+        if baseline is not None:  # every test a job runs ran in the baseline
+            signal.signal(signal.SIGALRM, stop)
+            signal.setitimer(signal.ITIMER_REAL, TEST_GRACE + TIMEOUT_FACTOR * baseline)
+        try:
+            yield
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0.0)
+
+
+def start(
+    job: Job, tests: list[str], durations: dict[str, float], module: types.ModuleType, scratch: Path
+) -> int:
+    """Fork a child that makes the job's changes and runs ``tests`` in that order, each within
+    its deadline (:class:`Deadline`, from its baseline ``durations``), in ``scratch``/mutant<index>,
+    noting the first failure beside it (:func:`first_failure`); its exit status is pytest's (99:
+    the change cannot be made in memory; TIMED_OUT: a test outran its deadline)."""
     child = os.fork()
     if child == 0:
         use_temporary_folder(temporary_folder(scratch, job))
@@ -351,9 +384,12 @@ def start(job: Job, tests: list[str], module: types.ModuleType, scratch: Path) -
             vars(module).update(changed)
         for function, code in job.swaps:
             function.__code__ = code
-        plugin = FirstFailure(first_failure(scratch, job))
+        plugins = [
+            FirstFailure(first_failure(scratch, job)),
+            Deadline(durations, first_failure(scratch, job)),
+        ]
         work = scratch / f"mutant{job.index}"
-        status = _silenced(lambda: pytest.main([*PYTEST, "--basetemp", str(work), *tests], plugins=[plugin]))
+        status = _silenced(lambda: pytest.main([*PYTEST, "--basetemp", str(work), *tests], plugins=plugins))
         os._exit(int(status))
     return child
 
@@ -380,7 +416,7 @@ def run_jobs(
         while waiting and len(running) < parallel:
             job = waiting.pop()
             tests = kill_order(job.tests, kills, durations)
-            child = start(job, tests, module, scratch)
+            child = start(job, tests, durations, module, scratch)
             running[child] = (job, time.monotonic() + job.timeout)
         time.sleep(0.01)
         for child, (job, deadline) in list(running.items()):
@@ -392,9 +428,13 @@ def run_jobs(
                 if failure.exists():
                     kills[failure.read_text()] = kills.get(failure.read_text(), 0) + 1
                 code = os.waitstatus_to_exitcode(status)
-                if code not in (0, 1):  # pytest's own error, a signal (negative), 99: not in memory
+                if code not in (
+                    0,
+                    1,
+                    TIMED_OUT,
+                ):  # pytest's own error, a signal (negative), 99: not in memory
                     print(f"mutant {job.index}: its child ended with status {code}", flush=True)
-                yield job.index, {0: "survived", 1: "killed"}.get(code, "disk")
+                yield job.index, {0: "survived", 1: "killed", TIMED_OUT: "timeout"}.get(code, "disk")
             elif time.monotonic() > deadline:
                 os.kill(child, signal.SIGKILL)
                 os.waitpid(child, 0)
