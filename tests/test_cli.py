@@ -227,7 +227,8 @@ def test_the_scenario_rerun_took_as_its_last_word(words: list[str], taken: str |
 
 def test_run_takes_its_scenario_after_rerun_and_refuses_none(fmus: Path, tmp_path: Path) -> None:
     """``run --rerun save X.rrd SCENARIO`` (``--rerun`` takes every word after it) runs the
-    scenario; ``run`` with no scenario, or only ``--rerun``'s own words, is refused by name."""
+    scenario; ``run`` with no scenario, or only ``--rerun``'s own words, is refused by name, and
+    a mistyped web port with no scenario after it as either."""
     small = scenario_copy(tmp_path, "bench_planetary_test_t1", ("stop = 1.5", "stop = 0.6"))
     rrd = tmp_path / "sweep.rrd"
     done = cli(
@@ -235,6 +236,12 @@ def test_run_takes_its_scenario_after_rerun_and_refuses_none(fmus: Path, tmp_pat
     )
     assert done.returncode == 0, done.stderr
     assert len(json.loads(done.stdout)["points"]) == 3 and rrd.stat().st_size > 0
+    mistyped = cli("run", "--fmus", str(fmus), "--rerun", "serve", "9o90")  # no scenario: a port?
+    assert mistyped.returncode == 2
+    assert mistyped.stderr == (
+        "servo-energy: error: --rerun serve = '9o90': neither a web port (an integer in 1024..65534) nor a "
+        "scenario file or the name of a shipped one\n"
+    )
     unknown = cli("run", "--fmus", str(fmus), "--rerun", "film", str(small))
     assert unknown.returncode == 2
     assert unknown.stderr == "servo-energy: error: --rerun = 'film': must be spawn, save PATH.rrd or serve\n"

@@ -394,7 +394,15 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
     if args.scenario is None:  # "--rerun save x.rrd SCENARIO": --rerun took the scenario too
         if not args.rerun or _scenario_after_rerun(args.rerun) is None:
             raise InputError("scenario", None, "required: a scenario file or the name of a shipped one")
-        args.scenario = Path(args.rerun.pop())
+        taken = args.rerun.pop()
+        if args.rerun[0] == "serve" and not Path(taken).exists() and shipped.scenario(taken) is None:
+            raise InputError(
+                "--rerun serve",
+                taken,
+                "neither a web port (an integer in 1024..65534) nor a scenario file or the name of a "
+                "shipped one",
+            )
+        args.scenario = Path(taken)
     if _is_machine_cycle(args.scenario):
         return _run_machine(args)
     scenario = _scenario(args.scenario)
