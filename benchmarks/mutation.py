@@ -13,10 +13,11 @@ Each is then tested two ways (benchmarks/mutation_fork.py):
   the mutated body swapped into the live function in a forked child that runs only the tests
   that execute the mutated line (from a baseline coverage run), those that have killed most
   mutants so far first, then the fastest, stopping at the first failure;
-- on disk, for the rest (class bodies, constants imported elsewhere, a pytest error): the
-  mutant is written into a copy of the clone's ``src`` and all the given tests run in a fresh
-  pytest, ``-x``, in the order the fast path found likeliest to kill (the tests that killed most
-  mutants first), two such runs at a time by default, each outcome printed and saved as it ends.
+- on disk, for the rest (class bodies, a survivor whose constant another module imported, a pytest
+  error): the mutant is written into a copy of the clone's ``src`` and all the given tests run in
+  a fresh pytest, ``-x``, in the order the fast path found likeliest to kill (the tests that
+  killed most mutants first), two such runs at a time by default, each outcome printed and saved
+  as it ends.
 
 Killed when a test fails or times out (a loop), survived when the tests pass, uncovered when no
 test executes the line, incompetent when the mutant does not compile; mutations inside
@@ -191,7 +192,8 @@ def main() -> None:
         type=Path,
         action="append",
         default=[],
-        help="leave out the mutants an earlier --json run of the same source tested (repeatable)",
+        help="leave out the mutants an earlier --json run of the same source tested, not those still "
+        "waiting for the disk (repeatable)",
     )
     parser.add_argument(
         "--parallel", type=int, default=2, help="mutants tested at a time, in memory or on disk (default 2)"
@@ -214,7 +216,9 @@ def main() -> None:
     if wanted == set():
         parser.error(f"--lines: {args.lines!r} is not a comma-separated list of line numbers or ranges a-b")
     try:
-        tested = {identity(m) for path in args.skip for m in json.loads(path.read_text())}
+        tested = {
+            identity(m) for path in args.skip for m in json.loads(path.read_text()) if m["outcome"] != "disk"
+        }
     except (OSError, ValueError, KeyError, TypeError) as error:
         parser.error(f"--skip: not a --json file of mutants ({error})")
     started = time.monotonic()

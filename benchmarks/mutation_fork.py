@@ -1,16 +1,18 @@
 """The fast path of benchmarks/mutation.py: mutants applied in memory and tested in forked children.
 
 Run by mutation.py inside its scratch clone (``python mutation_fork.py PLAN RESULTS``), never by
-hand.  The parent imports the package and collects the tests once; a baseline child runs them all
+hand. The parent imports the package and collects the tests once; a baseline child runs them all
 under coverage, recording which tests execute each line of the module and how long each takes.
 Then each mutant is compiled from cosmic-ray's mutated source and, when the change lies inside a
 function's body, applied by swapping that function's ``__code__`` (every reference to the function
 sees it; a changed default or module constant is set in place too) in a forked child that runs,
 ``-x``, only the tests that execute the mutated line, those that have killed most mutants so far
-first, hypothesis without shrinking.  A mutant the swap cannot express (a class body, a constant
-another module imported, a function body that already ran while the package was imported or the
-tests collected, such as a registry's instances: swapped in afterwards it would change nothing) is
-returned as ``disk``: mutation.py tests it the slow way, on disk in a fresh process.
+first, hypothesis without shrinking. A changed constant is rebound too in every module of the
+package that imported it by name. A mutant the swap cannot express (a class body, a function body
+that already ran while the package was imported or the tests collected, such as a registry's
+instances: swapped in afterwards it would change nothing), and a survivor whose constant was
+rebound elsewhere (a value derived from it there at import is not recomputed), is returned as
+``disk``: mutation.py tests it the slow way, on disk in a fresh process.
 
 Outcomes: ``killed`` (a test failed), ``survived`` (the covering tests pass), ``uncovered`` (no
 test executes the line: survived without a run), ``annotation`` (the mutation is inside an
@@ -255,12 +257,16 @@ def code_swaps(module: types.ModuleType, names: set[str], mutated: types.CodeTyp
     return swaps
 
 
-def module_changes(module: types.ModuleType, mutated: types.CodeType) -> dict[str, object] | None:
+def module_changes(
+    module: types.ModuleType, mutated: types.CodeType
+) -> tuple[dict[str, object], bool] | None:
     """Run the mutated module in a namespace of its own (in the child) and make the live module
-    match it: every function's defaults, and the module's changed constants, set in place.  None
-    when a changed constant is also bound in another module (``from x import C``: the mutant would
-    not reach it there) or a class came out different (``frozen=True`` flipped: its dataclass
-    parameters)."""
+    match it: every function's defaults, and the module's changed constants, set in place, and
+    rebound under the same name in every other module of the package that imported them
+    (``from x import C``).  Returns the changed constants and whether any was rebound elsewhere;
+    None when a class came out different (``frozen=True`` flipped: its dataclass parameters).
+    A value another module derived from a constant while it was imported is not recomputed, so
+    a rebound mutant that survives is tested on disk as well (:func:`start`)."""
     namespace: dict[str, object] = {"__name__": module.__name__, "__package__": module.__package__}
     namespace["__file__"] = module.__file__
     exec(mutated, namespace)  # noqa: S102 — the mutant under test, in the forked child
@@ -289,9 +295,13 @@ def module_changes(module: types.ModuleType, mutated: types.CodeType) -> dict[st
         for name, other in list(sys.modules.items())
         if name.startswith("servo_energy") and other is not module and isinstance(other, types.ModuleType)
     ]
-    if any(namespace.get(key) is live[key] for namespace in others for key in changed):
-        return None
-    return changed
+    rebound = False
+    for other in others:
+        for key in changed:
+            if other.get(key) is live[key]:
+                other[key] = changed[key]
+                rebound = True
+    return changed, rebound
 
 
 def _class_shape(cls: type) -> tuple[object, ...]:
@@ -373,14 +383,17 @@ def start(
     """Fork a child that makes the job's changes and runs ``tests`` in that order, each within
     its deadline (:class:`Deadline`, from its baseline ``durations``), in ``scratch``/mutant<index>,
     noting the first failure beside it (:func:`first_failure`); its exit status is pytest's (99:
-    the change cannot be made in memory; TIMED_OUT: a test outran its deadline)."""
+    the change cannot be made in memory, or it survived with a constant rebound in another module;
+    TIMED_OUT: a test outran its deadline)."""
     child = os.fork()
     if child == 0:
         use_temporary_folder(temporary_folder(scratch, job))
+        rebound = False
         if job.module_code is not None:
-            changed = module_changes(module, job.module_code)
-            if changed is None:
+            found = module_changes(module, job.module_code)
+            if found is None:
                 os._exit(99)
+            changed, rebound = found
             vars(module).update(changed)
         for function, code in job.swaps:
             function.__code__ = code
@@ -390,7 +403,7 @@ def start(
         ]
         work = scratch / f"mutant{job.index}"
         status = _silenced(lambda: pytest.main([*PYTEST, "--basetemp", str(work), *tests], plugins=plugins))
-        os._exit(int(status))
+        os._exit(99 if rebound and status == 0 else int(status))
     return child
 
 
