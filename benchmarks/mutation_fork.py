@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import Any
 
 import coverage
+import numpy as np
 import pytest
 from cosmic_ray.mutating import mutate_code
 from cosmic_ray.plugins import get_operator
@@ -203,16 +204,15 @@ def _shallow(code: types.CodeType) -> tuple[object, ...]:
 
 def changed_functions(original: types.CodeType, mutated: types.CodeType) -> tuple[set[str], bool] | None:
     """The qualified names of the outermost functions whose bodies the mutation changed, and
-    whether the module's own constants changed too (a default, a constant); None when a class
-    body or the module's own instructions changed (a decorator removed) or code was added or
-    removed."""
+    whether the module's own code changed too (a default, a constant, an expression computing
+    one); None when a class body changed or code was added or removed."""
     before = {c.co_qualname: _shallow(c) for c in _codes(original)}
     after = {c.co_qualname: c for c in _codes(mutated)}
     if set(before) != set(after):
         return None
     differing = {name for name, code in after.items() if _shallow(code) != before[name]}
     classes = {c.co_qualname for c in _codes(original) if not c.co_flags & 0x02} - {"<module>"}
-    if not differing or differing & classes or original.co_code != mutated.co_code:
+    if not differing or differing & classes:
         return None
     functions = {name.split(".<locals>.")[0] for name in differing - {"<module>"}}
     return functions, "<module>" in differing
@@ -264,7 +264,10 @@ def module_changes(
     match it: every function's defaults, and the module's changed constants, set in place, and
     rebound under the same name in every other module of the package that imported them
     (``from x import C``).  Returns the changed constants and whether any was rebound elsewhere;
-    None when a class came out different (``frozen=True`` flipped: its dataclass parameters).
+    None when a class came out different (``frozen=True`` flipped: its dataclass parameters),
+    a function or class of the module came out as another kind of object (a decorator changed),
+    or a changed value is not plain data (numbers, strings, arrays and containers of them: an
+    instance would be of the mutated module's own copy of its class).
     A value another module derived from a constant while it was imported is not recomputed, so
     a rebound mutant that survives is tested on disk as well (:func:`start`)."""
     namespace: dict[str, object] = {"__name__": module.__name__, "__package__": module.__package__}
@@ -290,6 +293,10 @@ def module_changes(
         if isinstance(value, type) and isinstance(namespace.get(key), type)
     ):
         return None
+    if any(callable(value) and type(namespace.get(key)) is not type(value) for key, value in live.items()):
+        return None
+    if not all(_plain(value) for value in changed.values()):
+        return None
     others = [
         vars(other)
         for name, other in list(sys.modules.items())
@@ -302,6 +309,17 @@ def module_changes(
                 other[key] = changed[key]
                 rebound = True
     return changed, rebound
+
+
+def _plain(value: object) -> bool:
+    """Whether ``value`` is plain data: a number, a string, an array, or a container of them."""
+    if isinstance(value, (int, float, complex, str, bytes, type(None), np.ndarray)):
+        return True
+    if isinstance(value, (tuple, list, set, frozenset)):
+        return all(_plain(item) for item in value)
+    if isinstance(value, dict):
+        return all(_plain(key) and _plain(item) for key, item in value.items())
+    return False
 
 
 def _class_shape(cls: type) -> tuple[object, ...]:
@@ -523,6 +541,8 @@ def prepare(
     baseline: the tests that run each line, their durations, the failing tests and the collection's
     lines."""
     begin, end = tuple(mutation["start_pos"]), tuple(mutation["end_pos"])
+    if mutation["operator_name"] == "core/RemoveDecorator":
+        return "disk"  # the live object stays decorated; a decorator may return a plain function
     mutated_text = mutate_code(text, get_operator(mutation["operator_name"])(), mutation["occurrence"])
     if mutated_text is None:
         return "incompetent"
