@@ -408,7 +408,10 @@ def start(
         use_temporary_folder(temporary_folder(scratch, job))
         rebound = False
         if job.module_code is not None:
-            found = module_changes(module, job.module_code)
+            try:
+                found = module_changes(module, job.module_code)
+            except Exception:  # the mutated module fails at import: killed, as on disk
+                os._exit(1)
             if found is None:
                 os._exit(99)
             changed, rebound = found
