@@ -260,16 +260,17 @@ def code_swaps(module: types.ModuleType, names: set[str], mutated: types.CodeTyp
 def module_changes(
     module: types.ModuleType, mutated: types.CodeType
 ) -> tuple[dict[str, object], bool] | None:
-    """Run the mutated module in a namespace of its own (in the child) and make the live module
-    match it: every function's defaults, and the module's changed constants, set in place, and
-    rebound under the same name in every other module of the package that imported them
-    (``from x import C``).  Returns the changed constants and whether any was rebound elsewhere;
-    None when a class came out different (``frozen=True`` flipped: its dataclass parameters),
-    a function or class of the module came out as another kind of object (a decorator changed),
-    or a changed value is not plain data (numbers, strings, arrays and containers of them: an
-    instance would be of the mutated module's own copy of its class).
-    A value another module derived from a constant while it was imported is not recomputed, so
-    a rebound mutant that survives is tested on disk as well (:func:`start`)."""
+    """Run the mutated module in a namespace of its own (in the child) and make the live module match
+    it: every function's defaults, and the module's changed constants, set in place, and
+    rebound under the same name in every other module of the clone that imported them (``from
+    x import C``: the package's modules and the tests'). Returns the changed constants and
+    whether any was rebound elsewhere; None when a class came out different (``frozen=True``
+    flipped: its dataclass parameters), a function or class of the module came out as another
+    kind of object (a decorator changed), or a changed value is not plain data (numbers,
+    strings, arrays and containers of them: an instance would be of the mutated module's own
+    copy of its class). A value another module derived from a constant while it was imported
+    is not recomputed, so a rebound mutant that survives is tested on disk as well
+    (:func:`start`)."""
     namespace: dict[str, object] = {"__name__": module.__name__, "__package__": module.__package__}
     namespace["__file__"] = module.__file__
     exec(mutated, namespace)  # noqa: S102 — the mutant under test, in the forked child
@@ -297,10 +298,13 @@ def module_changes(
         return None
     if not all(_plain(value) for value in changed.values()):
         return None
+    here = Path.cwd()  # the clone: the package and the tests
     others = [
         vars(other)
-        for name, other in list(sys.modules.items())
-        if name.startswith("servo_energy") and other is not module and isinstance(other, types.ModuleType)
+        for other in list(sys.modules.values())
+        if isinstance(other, types.ModuleType)
+        and other is not module
+        and Path(getattr(other, "__file__", None) or "/").resolve().is_relative_to(here)
     ]
     rebound = False
     for other in others:
