@@ -260,7 +260,7 @@ class AxisEnergy:
     motor: float
     consumed: float
     dc: float
-    rms_torque: float = 0.0
+    rms_torque: float
 
 
 @dataclass(frozen=True)
