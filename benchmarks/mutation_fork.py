@@ -484,7 +484,10 @@ def run_jobs(
 def main() -> None:
     plan = json.loads(Path(sys.argv[1]).read_text())
     source = Path(plan["module_path"]).resolve()
-    name = ".".join(source.relative_to(Path("src").resolve()).with_suffix("").parts)
+    parts = source.relative_to(Path("src").resolve()).with_suffix("").parts
+    # a package's __init__.py is the package itself: importing "pkg.__init__" would load a second
+    # copy, whose mutated functions nothing calls
+    name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
     module = importlib.import_module(name)
     text = source.read_text()
     original = compile(text, str(source), "exec")
