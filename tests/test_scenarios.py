@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, cli
+from servo_energy import shipped
 from servo_energy.drive.parameters import MAX_SUBSTEPS
 from servo_energy.errors import InputError, ScenarioError
 from servo_energy.machine_cycle import is_machine_cycle
@@ -23,6 +24,16 @@ def write(tmp_path: Path, text: str) -> Path:
     path = tmp_path / "scenario.toml"
     path.write_text(text.replace("../plants/", f"{ROOT / 'plants'}/"))
     return path
+
+
+def test_a_shipped_scenario_is_found_by_its_name_with_or_without_toml() -> None:
+    """``run NAME`` finds the shipped scenario file of that stem or file name; any other name is
+    none (and then read as a path)."""
+    found = shipped.scenario("cartesian_trapezoidal_test_T")
+    assert found == shipped.folder("scenarios") / "cartesian_trapezoidal_test_T.toml" and found.is_file()
+    assert shipped.scenario("cartesian_trapezoidal_test_T.toml") == found
+    assert shipped.scenario("cartesian_trapezoidal_test") is None
+    assert load_scenario(found).profile == "trapezoidal"
 
 
 def test_shipped_scenarios_load() -> None:
