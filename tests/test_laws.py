@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import tomllib
+
 import mpmath
 import numpy as np
 import pytest
@@ -10,12 +12,28 @@ from hypothesis import strategies as st
 from scipy.integrate import quad
 
 from conftest import gauss_legendre, log_uniform, phase_mesh
+from servo_energy.coefficients import round_trip
 from servo_energy.errors import InputError, ProfileError
 from servo_energy.laws import PROFILES, OptimalLaw, get_law
 from servo_energy.laws.optimal import cost_shape, cost_shape_slope, shape_integrals
 from servo_energy.piecewise import NODES
+from servo_energy.plant import AxisModel
 
 pytestmark = pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")  # reference quad noise
+
+
+def test_each_law_is_found_by_a_name_read_from_a_file() -> None:
+    """A profile parsed from TOML is a new string, not the interned literal: every law, the
+    optimal one with its plant's ``w = sqrt(c2 / c1)``, is found by its name's value."""
+    axis = AxisModel(0.0066, 0.0117, 95.0, 0.161, 305.5, 0.0, 1.15, 0.726, 3.65)
+    coefficients = round_trip(axis)
+    for name in PROFILES:
+        parsed = tomllib.loads(f'profile = "{name}"')["profile"]
+        assert parsed == name and parsed is not name
+        law = get_law(parsed, coefficients)
+        assert law.name == name
+    ratio = get_law(parsed, coefficients).weight_ratio  # the last name: "optimal"
+    assert ratio == pytest.approx((coefficients.c2 / coefficients.c1) ** 0.5, rel=1e-15)
 
 
 def _law(name: str, w: float = 3.0):
