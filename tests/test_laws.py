@@ -24,7 +24,8 @@ pytestmark = pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarn
 
 def test_each_law_is_found_by_a_name_read_from_a_file() -> None:
     """A profile parsed from TOML is a new string, not the interned literal: every law, the
-    optimal one with its plant's ``w = sqrt(c2 / c1)``, is found by its name's value."""
+    optimal one with its plant's ``w = sqrt(c2 / c1)``, is found by its name's value; an unknown
+    name, or the optimal law without its plant, is refused by name."""
     axis = AxisModel(0.0066, 0.0117, 95.0, 0.161, 305.5, 0.0, 1.15, 0.726, 3.65)
     coefficients = round_trip(axis)
     for name in PROFILES:
@@ -34,6 +35,10 @@ def test_each_law_is_found_by_a_name_read_from_a_file() -> None:
         assert law.name == name
     ratio = get_law(parsed, coefficients).weight_ratio  # the last name: "optimal"
     assert ratio == pytest.approx((coefficients.c2 / coefficients.c1) ** 0.5, rel=1e-15)
+    with pytest.raises(InputError, match=r"^profile = 's-curve': unknown; choose one of trapezoidal, "):
+        get_law("s-curve")
+    with pytest.raises(InputError, match=r"^profile = 'optimal': needs the plant's energy coefficients$"):
+        get_law("optimal")
 
 
 def _law(name: str, w: float = 3.0):
