@@ -171,7 +171,8 @@ def fine_simulation(
 
 @pytest.mark.parametrize(
     ("seed", "capacitance"),
-    [(1, 2.0e-4), (2, 5.5e-4), (3, 1.0e-3), (4, 3.0e-3), (5, 3.0e-4)],
+    # (1, 5e-5): a 4 J capacitor that fills within the first of a segment's two pieces (0.888 s)
+    [(1, 2.0e-4), (2, 5.5e-4), (3, 1.0e-3), (4, 3.0e-3), (5, 3.0e-4), (1, 5.0e-5)],
 )
 def test_bus_closed_form_equals_a_fine_simulation(seed: int, capacitance: float) -> None:
     cycle, schedule = random_cycle(seed, capacitance)
@@ -204,7 +205,7 @@ def test_bus_closed_form_equals_a_fine_simulation(seed: int, capacitance: float)
     drawn = bus_power(timelines(cycle, schedule), cycle.period).cumulative(times)
     inner = (levels > 0.0) & (levels < capacity)
     between = inner[:-1] & inner[1:]
-    assert np.count_nonzero(between) >= 10
+    assert np.count_nonzero(between) >= (5 if capacitance < 1e-4 else 10)  # 4 J: mostly empty or full
     assert np.diff(levels)[between] == pytest.approx(-np.diff(drawn)[between], rel=0.0, abs=1e-9 * capacity)
 
 
