@@ -13,11 +13,11 @@ Each is then tested two ways (benchmarks/mutation_fork.py):
   the mutated body swapped into the live function in a forked child that runs only the tests
   that execute the mutated line (from a baseline coverage run), those that have killed most
   mutants so far first, then the fastest, stopping at the first failure;
-- on disk, for the rest (class bodies, a survivor whose constant another module imported, a pytest
-  error): the mutant is written into a copy of the clone's ``src`` and all the given tests run in
-  a fresh pytest, ``-x``, in the order the fast path found likeliest to kill (the tests that
-  killed most mutants first), two such runs at a time by default, each outcome printed and saved
-  as it ends.
+- on disk, for the rest (class bodies, a changed module value that is not plain data, a survivor
+  whose constant another module imported, a pytest error): the mutant is written into a copy of
+  the clone's ``src`` and all the given tests run in a fresh pytest, ``-x``, in the order the fast
+  path found likeliest to kill (the tests that killed most mutants first), two such runs at a time
+  by default, each outcome printed and saved as it ends.
 
 Killed when a test fails or times out (a loop), survived when the tests pass, uncovered when no
 test executes the line, incompetent when the mutant does not compile; mutations inside
@@ -229,7 +229,10 @@ def main() -> None:
         found = mutants(work, args.module, command)
         found.sort(key=lambda m: (m["start_pos"], m["operator_name"], m["occurrence"]))
         if not tested <= {identity(m) for m in found}:
-            parser.error("--skip: a file lists mutants this source does not have (another version?)")
+            parser.error(
+                "--skip: a file lists mutants this source does not have (another version? an edit shifts "
+                "the occurrences after it)"
+            )
         found = [
             m
             for m in found

@@ -8,11 +8,12 @@ function's body, applied by swapping that function's ``__code__`` (every referen
 sees it; a changed default or module constant is set in place too) in a forked child that runs,
 ``-x``, only the tests that execute the mutated line, those that have killed most mutants so far
 first, hypothesis without shrinking. A changed constant is rebound too in every module of the
-package that imported it by name. A mutant the swap cannot express (a class body, a function body
-that already ran while the package was imported or the tests collected, such as a registry's
-instances: swapped in afterwards it would change nothing), and a survivor whose constant was
-rebound elsewhere (a value derived from it there at import is not recomputed), is returned as
-``disk``: mutation.py tests it the slow way, on disk in a fresh process.
+clone (the package and the tests) that imported it by name. A mutant the swap cannot express (a
+class body, a function body that already ran while the package was imported or the tests
+collected, such as a registry's instances: swapped in afterwards it would change nothing), and a
+survivor whose constant was rebound elsewhere (a value derived from it there at import is not
+recomputed), is returned as ``disk``: mutation.py tests it the slow way, on disk in a fresh
+process.
 
 Outcomes: ``killed`` (a test failed), ``survived`` (the covering tests pass), ``uncovered`` (no
 test executes the line: survived without a run), ``annotation`` (the mutation is inside an
@@ -51,7 +52,7 @@ from cosmic_ray.plugins import get_operator
 PYTEST = ["-x", "-q", "-p", "no:cacheprovider"]
 COLLECT = ["--collect-only", "-q", "-p", "no:cacheprovider"]
 #: a fast-path child may run this many times its tests' baseline duration (plus 10 s) before it
-#: is stopped and its mutant handed to the disk path
+#: is stopped and its mutant counted a timeout (killed)
 TIMEOUT_FACTOR = 5.0
 #: s: one test may run TIMEOUT_FACTOR times its own baseline duration plus this long
 TEST_GRACE = 2.0
@@ -260,17 +261,16 @@ def code_swaps(module: types.ModuleType, names: set[str], mutated: types.CodeTyp
 def module_changes(
     module: types.ModuleType, mutated: types.CodeType
 ) -> tuple[dict[str, object], bool] | None:
-    """Run the mutated module in a namespace of its own (in the child) and make the live module match
-    it: every function's defaults, and the module's changed constants, set in place, and
-    rebound under the same name in every other module of the clone that imported them (``from
-    x import C``: the package's modules and the tests'). Returns the changed constants and
-    whether any was rebound elsewhere; None when a class came out different (``frozen=True``
-    flipped: its dataclass parameters), a function or class of the module came out as another
-    kind of object (a decorator changed), or a changed value is not plain data (numbers,
-    strings, arrays and containers of them: an instance would be of the mutated module's own
-    copy of its class). A value another module derived from a constant while it was imported
-    is not recomputed, so a rebound mutant that survives is tested on disk as well
-    (:func:`start`)."""
+    """Run the mutated module in a namespace of its own (in the child) and make the live module
+    match it: every function's defaults, and the module's changed constants, set in place, and
+    rebound under the same name in every other module of the clone that imported them (``from x
+    import C``: the package's modules and the tests'). Returns the changed constants and whether
+    any was rebound elsewhere; None when a class came out different (``frozen=True`` flipped: its
+    dataclass parameters), a function or class of the module came out as another kind of object (a
+    decorator changed), or a changed value is not plain data (numbers, strings, arrays and
+    containers of them: an instance would be of the mutated module's own copy of its class). A
+    value another module derived from a constant while it was imported is not recomputed, so a
+    rebound mutant that survives is tested on disk as well (:func:`start`)."""
     namespace: dict[str, object] = {"__name__": module.__name__, "__package__": module.__package__}
     namespace["__file__"] = module.__file__
     exec(mutated, namespace)  # noqa: S102 — the mutant under test, in the forked child
@@ -466,11 +466,8 @@ def run_jobs(
                 if failure.exists():
                     kills[failure.read_text()] = kills.get(failure.read_text(), 0) + 1
                 code = os.waitstatus_to_exitcode(status)
-                if code not in (
-                    0,
-                    1,
-                    TIMED_OUT,
-                ):  # pytest's own error, a signal (negative), 99: not in memory
+                # other codes: pytest's own error, a signal (negative), 99: not in memory
+                if code not in (0, 1, TIMED_OUT):
                     print(f"mutant {job.index}: its child ended with status {code}", flush=True)
                 yield job.index, {0: "survived", 1: "killed", TIMED_OUT: "timeout"}.get(code, "disk")
             elif time.monotonic() > deadline:
