@@ -190,7 +190,11 @@ class DelayingProxy:
 
     def _join(self, client: socket.socket) -> None:
         time.sleep(self.delay)
-        upstream = socket.create_connection(self.upstream)
+        try:
+            upstream = socket.create_connection(self.upstream)
+        except OSError:  # the scheduler stopped first: a retry that outlived its test
+            client.close()
+            return
         threading.Thread(target=self._pipe, args=(client, upstream, False), daemon=True).start()
         self._pipe(upstream, client, True)
 
